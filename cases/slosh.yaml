@@ -1,0 +1,30 @@
+# The seed paper's sloshing case without structure (Asai, Sugi & Sonoda, section 3.1):
+# a tank 80 cm wide with 30 cm of water, excited harmonically along x with amplitude
+# 0.33 cm and period 1.1363 s (the experiment's measured first-mode period), 1 cm particles,
+# dt = 1e-3 s, 20 s (20 000 steps).  The tank wall height (84 cm) is not given in the paper;
+# with 3 wall layers it gives exactly the paper's 3162 particles (2400 fluid + 762 wall).
+name: slosh
+dim: 2
+particles:
+  spacing: 0.01
+  h_ratio: 1.2
+tank:
+  size: [0.80, 0.84]
+fill:
+  depth: 0.30
+fluid:
+  density: 1000.0
+  viscosity: 1.0e-6
+  gravity: 9.81
+time:
+  dt: 1.0e-3
+  t_end: 20.0
+  output_interval: 0.1
+motion:
+  type: harmonic
+  axis: x
+  amplitude: 0.0033
+  period: 1.1363
+solver:
+  rtol: 1.0e-8
+  max_it: 500

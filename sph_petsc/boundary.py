@@ -1,0 +1,61 @@
+"""Boundary conditions: free-surface detection and the wall particles' place in the PPE.
+
+Free surface
+    A fluid particle is a free-surface particle when its kernel sum (number density,
+    :func:`sph_petsc.operators.number_density`) falls below ``beta`` times the value n_0
+    of a full lattice: the criterion of Koshizuka & Oka (1996, MPS, beta = 0.97 for their
+    weight) with the SPH cubic spline.  With h = 1.2 dx a surface row has n/n_0 = 0.78,
+    a fluid corner at a wall 0.83 and the second row 0.997; the default beta = 0.9 sits
+    between them.  Surface particles get the Dirichlet condition p_{n+1} = 0, i.e.
+    p' = -p_n in the PPE.
+
+Walls
+    Fixed wall particles fill the kernel support outside the fluid (``ceil(2h/dx)``
+    layers).  They carry the wall velocity (zero in the tank frame) in the divergence and
+    the viscous term, and their pressure is an unknown of the PPE, like a fluid particle
+    that does not move (Koshizuka et al. 1998; Shao & Lo 2003).  This keeps the pair form
+    of the Laplacian symmetric, so the PPE stays SPD for CG.  A wall particle is in the
+    system only if a fluid particle lies within its support; the others are left out
+    (zero flux) and keep p = 0.
+"""
+
+import numpy as np
+
+from .operators import FLUID, WALL
+
+DIRICHLET = -1   # row code: a free-surface particle, p' prescribed
+EXCLUDED = -2    # row code: a wall particle outside the system
+
+
+def full_lattice_density(dim, dx, h, alpha):
+    """n_0: the kernel sum of a particle inside an unbounded lattice of spacing dx."""
+    from .kernels import w
+
+    m = int(np.ceil(2.0 * h / dx)) + 1
+    ax = np.arange(-m, m + 1) * dx
+    grid = np.stack(np.meshgrid(*([ax] * dim), indexing="ij"), -1).reshape(-1, dim)
+    r = np.sqrt((grid ** 2).sum(1))
+    return float(sum(w(ri, h, alpha) for ri in r))
+
+
+def free_surface(kind, density, n0, beta):
+    """Boolean mask of free-surface fluid particles (owned rows)."""
+    return (kind == FLUID) & (density < beta * n0)
+
+
+def classify(kind, surface, indptr, indices, kind_all):
+    """Row code per owned particle: 0 = unknown, DIRICHLET, or EXCLUDED.
+
+    ``kind_all`` covers owned and ghost particles; a wall particle is an unknown when at
+    least one of its neighbours is fluid.
+    """
+    n = len(kind)
+    code = np.zeros(n, dtype=np.int64)
+    code[surface] = DIRICHLET
+    walls = np.nonzero(kind == WALL)[0]
+    if walls.size:
+        is_fluid = (kind_all == FLUID).astype(np.int64)
+        csum = np.concatenate(([0], np.cumsum(is_fluid[indices])))
+        fluid_nb = csum[indptr[walls + 1]] - csum[indptr[walls]]
+        code[walls[fluid_nb == 0]] = EXCLUDED
+    return code

@@ -1,0 +1,122 @@
+"""Command line: ``python -m sph_petsc CASE.yaml [--out DIR] [--set key=value ...] [PETSc options]``.
+
+This is the only module that initialises PETSc: the arguments argparse does not know are
+handed to ``petsc4py.init`` before anything imports ``petsc4py.PETSc``.
+
+Exit codes: 0 success, 2 bad input (case file, ``--set``, unknown ``--option``), 3 a run
+that stopped on a collective error (PPE not converged, blow-up); any other failure on
+one rank aborts all ranks (``MPI_Abort``, code 1) so that no rank is left hanging.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import logging
+import os
+import sys
+import traceback
+
+EXIT_BAD_INPUT = 2
+EXIT_RUN_FAILED = 3
+
+
+def _one_thread_per_rank():
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+
+
+def _ensure_petsc4py():
+    """Debian installs petsc4py under $PETSC_DIR; find it when PETSC_DIR is unset."""
+    try:
+        import petsc4py  # noqa: F401
+        return
+    except ImportError:
+        pass
+    for d in sorted(glob.glob("/usr/lib/petscdir/petsc*/x86_64-linux-gnu-real")) + \
+            sorted(glob.glob("/usr/lib/petscdir/petsc*/*-real")):
+        site = os.path.join(d, "lib", "python3", "dist-packages")
+        if os.path.isdir(os.path.join(site, "petsc4py")):
+            os.environ.setdefault("PETSC_DIR", d)
+            sys.path.append(site)
+            return
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2 (argparse's default prints usage too)
+        raise SystemExit(_fail(f"{self.prog}: error: {message}", EXIT_BAD_INPUT))
+
+
+def _fail(line, code):
+    rank = int(os.environ.get("OMPI_COMM_WORLD_RANK", os.environ.get("PMI_RANK", "0")))
+    if rank == 0:
+        print(line, file=sys.stderr, flush=True)
+    return code
+
+
+def build_parser():
+    p = _Parser(prog="sph-petsc", description="MPI-parallel SMAC-SPH with a PETSc pressure Poisson solve. "
+                "Any further -option is passed to PETSc (e.g. -ksp_monitor, -pc_type gamg, -log_view).")
+    p.add_argument("case", help="case file (YAML)")
+    p.add_argument("--out", help="output directory (default: runs/<case file name>)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a case value, e.g. --set time.t_end=2 (repeatable)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    return p
+
+
+def setup_logging(rank, quiet):
+    handler = logging.StreamHandler(sys.stdout if rank == 0 else sys.stderr)
+    fmt = "%(message)s" if rank == 0 else f"[rank {rank}] %(levelname)s %(message)s"
+    handler.setFormatter(logging.Formatter(fmt))
+    log = logging.getLogger("sph_petsc")
+    log.handlers[:] = [handler]
+    log.propagate = False
+    # rank 0 reports progress; the other ranks only speak up for errors
+    log.setLevel(logging.ERROR if rank else (logging.WARNING if quiet else logging.INFO))
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    _one_thread_per_rank()
+    parser = build_parser()
+    args, rest = parser.parse_known_args(argv)
+    unknown = [a for a in rest if a.startswith("--")]
+    if unknown:
+        return _fail(f"sph-petsc: error: unknown option {unknown[0]} (PETSc options take one dash)", EXIT_BAD_INPUT)
+
+    from .config import ConfigError, load_case
+
+    try:
+        case = load_case(args.case, args.overrides)
+    except ConfigError as e:
+        return _fail(f"sph-petsc: error: {e}", EXIT_BAD_INPUT)
+
+    _ensure_petsc4py()
+    from mpi4py import MPI
+    import petsc4py
+
+    comm = MPI.COMM_WORLD
+    petsc4py.init([sys.argv[0]] + rest, comm=comm)
+    setup_logging(comm.Get_rank(), args.quiet)
+
+    from .decomposition import MigrationError
+    from .ppe import SolverError
+    from .simulation import BlowUpError, Simulation
+
+    out = args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.case))[0])
+    try:
+        Simulation(case, comm, out, quiet=args.quiet).run()
+    except (SolverError, MigrationError, BlowUpError) as e:
+        return _fail(f"sph-petsc: run stopped: {e} (summary in {out}/summary.json)", EXIT_RUN_FAILED)
+    except Exception:
+        traceback.print_exc()
+        sys.stderr.flush()
+        comm.Abort(1)
+    if comm.Get_rank() == 0:
+        logging.getLogger("sph_petsc").info("output in %s", out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,318 @@
+"""Case files: YAML -> frozen, typed dataclasses, strictly validated.
+
+Every key of a case file is declared here; an unknown key, a value of the wrong type or an
+impossible value raises :class:`ConfigError` naming the dotted key (``tank.size[1]``).  The
+command line can override any key with ``--set dotted.key=value`` (the value is parsed as
+YAML, then validated like the file).  The schema is documented in README.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from typing import Literal
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A case-file error; ``str()`` is one line naming the offending key."""
+
+    def __init__(self, key: str, message: str):
+        self.key = key
+        super().__init__(f"case key '{key}': {message}" if key else message)
+
+
+@dataclass(frozen=True)
+class Particles:
+    spacing: float                    # initial particle spacing dx [m]
+    h_ratio: float = 1.2              # smoothing length h = h_ratio * dx
+    wall_layers: int = 0              # layers of wall particles; 0 = enough for the support
+
+    def validate(self, key):
+        if not self.spacing > 0:
+            raise ConfigError(f"{key}.spacing", f"{self.spacing} must be > 0")
+        if not 1.0 <= self.h_ratio <= 2.0:
+            raise ConfigError(f"{key}.h_ratio", f"{self.h_ratio} must lie in [1, 2]")
+        if self.wall_layers < 0:
+            raise ConfigError(f"{key}.wall_layers", f"{self.wall_layers} must be >= 0")
+
+    @property
+    def h(self):
+        return self.h_ratio * self.spacing
+
+    @property
+    def layers(self):
+        """Wall layers: explicit, or ceil(2h/dx) so the kernel support never leaves the wall."""
+        return self.wall_layers or int(math.ceil(2.0 * self.h_ratio - 1e-9))
+
+
+@dataclass(frozen=True)
+class Tank:
+    size: tuple[float, ...]           # inner size (length x[, width y], height z) [m]
+
+
+@dataclass(frozen=True)
+class Fill:
+    depth: float                      # still-water depth [m]
+    length: float = 0.0               # water column length from the left wall; 0 = whole tank
+
+
+@dataclass(frozen=True)
+class Fluid:
+    density: float = 1000.0           # rho [kg/m^3]
+    viscosity: float = 1.0e-6         # kinematic nu [m^2/s]
+    gravity: float = 9.81             # g [m/s^2], acting along -z
+
+
+@dataclass(frozen=True)
+class Time:
+    dt: float                         # fixed time step [s]
+    t_end: float                      # end time [s]
+    output_interval: float = 0.1      # HDF5 snapshot interval [s]; 0 = none
+
+
+@dataclass(frozen=True)
+class Motion:
+    type: Literal["none", "harmonic"] = "none"
+    axis: Literal["x", "y"] = "x"
+    amplitude: float = 0.0            # A of x_T = A sin(omega t) [m]
+    period: float = 1.0               # 2 pi / omega [s]
+
+
+@dataclass(frozen=True)
+class Initial:
+    velocity: Literal["rest", "standing_wave"] = "rest"
+    amplitude: float = 0.0            # standing wave: surface amplitude a [m]
+    mode: int = 1                     # standing wave: mode number n, k = n pi / L
+
+
+@dataclass(frozen=True)
+class Physics:
+    viscosity: bool = True            # laminar viscous term (Morris et al. 1997)
+    free_surface_threshold: float = 0.9   # surface if kernel sum < threshold * full-lattice value
+    cfl: float = 0.25                 # warn when dt > cfl * h / max|u|
+
+
+@dataclass(frozen=True)
+class Solver:
+    rtol: float = 1.0e-8              # PPE relative residual tolerance (-ksp_rtol)
+    max_it: int = 500                 # PPE iteration limit (-ksp_max_it)
+    petsc_options: dict = field(default_factory=dict)   # further PETSc defaults, e.g. {pc_hypre_boomeramg_strong_threshold: 0.5}
+
+
+@dataclass(frozen=True)
+class Output:
+    snapshots: bool = True            # HDF5 snapshots at time.output_interval
+    elevation_interval: float = 0.01  # wall elevation CSV interval [s]
+    progress_interval: float = 2.0    # progress line every so many wall-clock seconds
+
+
+@dataclass(frozen=True)
+class Case:
+    dim: int
+    particles: Particles
+    tank: Tank
+    fill: Fill
+    time: Time
+    name: str = "case"
+    fluid: Fluid = field(default_factory=Fluid)
+    motion: Motion = field(default_factory=Motion)
+    initial: Initial = field(default_factory=Initial)
+    physics: Physics = field(default_factory=Physics)
+    solver: Solver = field(default_factory=Solver)
+    output: Output = field(default_factory=Output)
+
+    def validate(self):
+        dx = self.particles.spacing
+        if self.dim not in (2, 3):
+            raise ConfigError("dim", f"{self.dim} must be 2 or 3")
+        self.particles.validate("particles")
+        if len(self.tank.size) != self.dim:
+            raise ConfigError("tank.size", f"needs {self.dim} entries for dim {self.dim}, got {len(self.tank.size)}")
+        for k, s in enumerate(self.tank.size):
+            _whole_spacings(f"tank.size[{k}]", s, dx)
+        height = self.tank.size[-1]
+        if not 0 < self.fill.depth <= height:
+            raise ConfigError("fill.depth", f"{self.fill.depth} m must lie in (0, tank height {height} m]")
+        _whole_spacings("fill.depth", self.fill.depth, dx)
+        if not 0 <= self.fill.length <= self.tank.size[0]:
+            raise ConfigError("fill.length", f"{self.fill.length} m must lie in [0, tank length {self.tank.size[0]} m]")
+        if self.fill.length:
+            _whole_spacings("fill.length", self.fill.length, dx)
+        for name in ("density", "viscosity", "gravity"):
+            v = getattr(self.fluid, name)
+            if not (v > 0 if name == "density" else v >= 0):
+                raise ConfigError(f"fluid.{name}", f"{v} must be {'> 0' if name == 'density' else '>= 0'}")
+        if not self.time.dt > 0:
+            raise ConfigError("time.dt", f"{self.time.dt} must be > 0")
+        if not self.time.t_end > 0:
+            raise ConfigError("time.t_end", f"{self.time.t_end} must be > 0")
+        if not self.time.output_interval >= 0:
+            raise ConfigError("time.output_interval", f"{self.time.output_interval} must be >= 0")
+        if self.motion.type == "harmonic":
+            if not self.motion.amplitude >= 0:
+                raise ConfigError("motion.amplitude", f"{self.motion.amplitude} must be >= 0")
+            if not self.motion.period > 0:
+                raise ConfigError("motion.period", f"{self.motion.period} must be > 0")
+            if self.motion.axis == "y" and self.dim == 2:
+                raise ConfigError("motion.axis", "'y' needs dim 3")
+        if self.initial.velocity == "standing_wave":
+            if not 0 < self.initial.amplitude < self.fill.depth:
+                raise ConfigError("initial.amplitude", f"{self.initial.amplitude} must lie in (0, fill.depth)")
+            if self.initial.mode < 1:
+                raise ConfigError("initial.mode", f"{self.initial.mode} must be >= 1")
+        if not 0 < self.physics.free_surface_threshold < 1:
+            raise ConfigError("physics.free_surface_threshold", f"{self.physics.free_surface_threshold} must lie in (0, 1)")
+        if not self.physics.cfl > 0:
+            raise ConfigError("physics.cfl", f"{self.physics.cfl} must be > 0")
+        if not 0 < self.solver.rtol < 1:
+            raise ConfigError("solver.rtol", f"{self.solver.rtol} must lie in (0, 1)")
+        if self.solver.max_it < 1:
+            raise ConfigError("solver.max_it", f"{self.solver.max_it} must be >= 1")
+        for k, v in self.solver.petsc_options.items():
+            if not isinstance(k, str) or k.startswith("-"):
+                raise ConfigError(f"solver.petsc_options.{k}", "option names are given without the leading '-'")
+            if not isinstance(v, (str, int, float, bool)) and v is not None:
+                raise ConfigError(f"solver.petsc_options.{k}", f"value {v!r} must be a scalar")
+        for name in ("elevation_interval", "progress_interval"):
+            v = getattr(self.output, name)
+            if not v > 0:
+                raise ConfigError(f"output.{name}", f"{v} must be > 0")
+        return self
+
+    @property
+    def fill_length(self):
+        return self.fill.length or self.tank.size[0]
+
+    def to_dict(self):
+        return dataclasses.asdict(self)
+
+
+def _whole_spacings(key, value, dx):
+    if not value > 0:
+        raise ConfigError(key, f"{value} must be > 0")
+    n = value / dx
+    if abs(n - round(n)) > 1e-6 * max(1.0, n):
+        raise ConfigError(key, f"{value} m is not a whole number of particle spacings ({dx} m)")
+
+
+# --------------------------------------------------------------------------------------
+# generic strict loader for the dataclasses above
+
+def _type_name(tp):
+    return getattr(tp, "__name__", str(tp))
+
+
+def _coerce(value, tp, key):
+    origin = typing.get_origin(tp)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ConfigError(key, f"expected a mapping, got {value!r}")
+        return _build(tp, value, key)
+    if origin is Literal:
+        allowed = typing.get_args(tp)
+        if value not in allowed:
+            raise ConfigError(key, f"{value!r} is not one of {', '.join(map(repr, allowed))}")
+        return value
+    if origin is tuple:
+        (elem, _) = typing.get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(key, f"expected a list, got {value!r}")
+        return tuple(_coerce(v, elem, f"{key}[{k}]") for k, v in enumerate(value))
+    if tp is dict or origin is dict:
+        if value is None:
+            return {}
+        if not isinstance(value, dict):
+            raise ConfigError(key, f"expected a mapping, got {value!r}")
+        return dict(value)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(key, f"expected true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(key, f"expected an integer, got {value!r}")
+        return value
+    if tp is float:
+        if isinstance(value, str):
+            try:  # YAML 1.1 reads '1e-3' as a string; accept plain numeric strings
+                value = float(value)
+            except ValueError:
+                raise ConfigError(key, f"expected a number, got {value!r}") from None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(key, f"expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ConfigError(key, f"expected a finite number, got {value!r}")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(key, f"expected a string, got {value!r}")
+        return value
+    raise TypeError(f"unsupported schema type {_type_name(tp)} at {key}")
+
+
+def _build(cls, raw, prefix):
+    hints = typing.get_type_hints(cls)
+    names = {f.name: f for f in dataclasses.fields(cls)}
+    for k in raw:
+        if k not in names:
+            raise ConfigError(f"{prefix}.{k}" if prefix else str(k),
+                              f"unknown key (allowed: {', '.join(names)})")
+    kwargs = {}
+    for name, f in names.items():
+        key = f"{prefix}.{name}" if prefix else name
+        if name in raw:
+            kwargs[name] = _coerce(raw[name], hints[name], key)
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise ConfigError(key, "missing required key")
+    return cls(**kwargs)
+
+
+def apply_override(raw: dict, assignment: str) -> None:
+    """Apply one ``dotted.key=value`` assignment (value parsed as YAML) to the raw mapping."""
+    if "=" not in assignment:
+        raise ConfigError("", f"--set expects dotted.key=value, got '{assignment}'")
+    path, text = assignment.split("=", 1)
+    parts = path.strip().split(".")
+    if not all(parts):
+        raise ConfigError(path, "malformed dotted key")
+    try:
+        value = yaml.safe_load(text) if text.strip() else None
+    except yaml.YAMLError:
+        raise ConfigError(path, f"cannot parse value '{text}'") from None
+    node = raw
+    for k, part in enumerate(parts[:-1]):
+        nxt = node.get(part)
+        if nxt is None:
+            nxt = node[part] = {}
+        if not isinstance(nxt, dict):
+            raise ConfigError(".".join(parts[: k + 1]), "is not a mapping, cannot set a sub-key")
+        node = nxt
+    node[parts[-1]] = value
+
+
+def load_case(path: str, overrides: list[str] = ()) -> Case:
+    """Read, override and validate a case file; raise :class:`ConfigError` on any problem."""
+    try:
+        with open(path) as fh:
+            raw = yaml.safe_load(fh)
+    except FileNotFoundError:
+        raise ConfigError("", f"case file '{path}' not found") from None
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark else ""
+        raise ConfigError("", f"case file '{path}' is not valid YAML{where}") from None
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ConfigError("", f"case file '{path}' must be a mapping of keys")
+    for assignment in overrides:
+        apply_override(raw, assignment)
+    return case_from_dict(raw)
+
+
+def case_from_dict(raw: dict) -> Case:
+    return _build(Case, raw, "").validate()

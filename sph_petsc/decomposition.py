@@ -1,0 +1,180 @@
+"""Slab decomposition along x: ownership, migration, halo exchange, rebalancing.
+
+Rank r owns the particles with ``bounds[r] <= x < bounds[r+1]`` (``bounds[0] = -inf``,
+``bounds[P] = +inf``; a slab may be empty or even of zero width).  Two slabs are
+*partners* when the gap between them is less than the kernel support: they exchange
+halos, and a particle can only migrate between partners in one step (it would have to
+move further than the support, which :class:`MigrationError` reports as a blow-up).
+Partner traffic uses an MPI distributed-graph communicator and neighbourhood
+collectives, so the cost per step does not grow with the total number of ranks; a
+rebalance (rare) uses one global ``Alltoallv``.
+
+The numerics only see :class:`Particles` with ghosts appended; nothing else depends on
+the slab geometry, so a recursive bisection can replace this class behind the same
+methods (``migrate``, ``exchange_halo``, ``update_ghosts``, ``maybe_rebalance``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from mpi4py import MPI
+
+from .particles import Particles
+
+
+class MigrationError(RuntimeError):
+    """A particle jumped past the halo in one step (on some rank): the run has blown up."""
+
+
+class SlabDecomposition:
+    def __init__(self, comm, dim, support, x_lo, x_hi, imbalance_tol=0.10):
+        self.comm = comm
+        self.rank, self.size = comm.Get_rank(), comm.Get_size()
+        self.dim = dim
+        self.support = support * (1.0 + 1e-9)
+        self.imbalance_tol = imbalance_tol
+        self.n_rebalance = 0
+        edges = np.linspace(x_lo, x_hi, self.size + 1)
+        edges[0], edges[-1] = -np.inf, np.inf
+        self._set_bounds(edges)
+        self._halo = None
+
+    # -- geometry --------------------------------------------------------------------
+    def _set_bounds(self, bounds):
+        self.bounds = np.asarray(bounds, dtype=float)
+        lo, hi = self.bounds[:-1], self.bounds[1:]
+        me = self.rank
+        gap = np.maximum(np.maximum(lo - hi[me], lo[me] - hi), 0.0)
+        self.partners = [q for q in range(self.size) if q != me and gap[q] < self.support]
+        if hasattr(self, "graph") and self.graph is not None:
+            self.graph.Free()
+        self.graph = None
+        if self.size > 1:
+            self.graph = self.comm.Create_dist_graph_adjacent(self.partners, self.partners, reorder=False)
+
+    @property
+    def slab(self):
+        return self.bounds[self.rank], self.bounds[self.rank + 1]
+
+    def owner(self, x0):
+        return np.searchsorted(self.bounds, x0, side="right") - 1
+
+    # -- neighbourhood exchange of float rows ----------------------------------------
+    def _neighbour_exchange(self, chunks, ncols):
+        """Send ``chunks[k]`` (rows of ``ncols`` floats) to partner k.
+
+        Returns the received rows (partner order) and the row count from each partner.
+        """
+        send_n = np.array([len(c) for c in chunks], dtype=np.int64)
+        recv_n = np.zeros(len(self.partners), dtype=np.int64)
+        self.graph.Neighbor_alltoall([send_n, MPI.INT64_T], [recv_n, MPI.INT64_T])
+        return self._neighbour_alltoallv(chunks, recv_n, ncols), recv_n
+
+    def _neighbour_alltoallv(self, chunks, recv_n, ncols):
+        send = np.ascontiguousarray(np.concatenate(chunks) if chunks else np.zeros((0, ncols)))
+        recv = np.empty((int(recv_n.sum()), ncols))
+        sc = np.array([len(c) for c in chunks], dtype=np.int64) * ncols
+        rc = recv_n * ncols
+        sd = np.cumsum(sc) - sc
+        rd = np.cumsum(rc) - rc
+        self.graph.Neighbor_alltoallv([send, (sc, sd), MPI.DOUBLE], [recv, (rc, rd), MPI.DOUBLE])
+        return recv
+
+    # -- migration ---------------------------------------------------------------------
+    def migrate(self, parts: Particles) -> Particles:
+        """Send owned particles that left the slab to their new owner (a partner)."""
+        parts.drop_ghosts()
+        if self.size == 1:
+            return parts
+        dest = self.owner(parts.x[:, 0])
+        leaving = dest != self.rank
+        bad = bool(np.any(leaving & ~np.isin(dest, self.partners))) or not np.all(np.isfinite(parts.x))
+        if self.comm.allreduce(bad, op=MPI.LOR):
+            raise MigrationError("a particle moved further than the kernel support in one step "
+                                 "(or its position is not finite): the run has blown up")
+        if not self.comm.allreduce(bool(leaving.any()), op=MPI.LOR):
+            return parts
+        chunks = [parts.pack(np.nonzero(dest == q)[0]) for q in self.partners]
+        recv, _ = self._neighbour_exchange(chunks, parts.ncols())
+        return Particles.concatenate([parts.select(np.nonzero(~leaving)[0]),
+                                      Particles.unpack(recv, self.dim)], self.dim)
+
+    # -- halo ------------------------------------------------------------------------
+    def exchange_halo(self, parts: Particles) -> None:
+        """Append as ghosts every partner particle within the support of this slab."""
+        parts.drop_ghosts()
+        self._halo = None
+        if self.size == 1:
+            return
+        x0 = parts.x[:, 0]
+        rs = self.support
+        send_idx = []
+        for q in self.partners:
+            lo, hi = self.bounds[q], self.bounds[q + 1]
+            send_idx.append(np.nonzero((x0 > lo - rs) & (x0 < hi + rs))[0])
+        chunks = [parts.pack(i) for i in send_idx]
+        recv, recv_n = self._neighbour_exchange(chunks, parts.ncols())
+        self._halo = (send_idx, recv_n)
+        parts.append_ghosts(Particles.unpack(recv, self.dim))
+
+    def update_ghosts(self, *fields):
+        """Refresh per-particle fields on the ghosts of the last halo exchange.
+
+        Each field is an array over local particles (owned, then ghosts; first axis); the
+        owned part is sent, the ghost part is overwritten in place.
+        """
+        if self._halo is None:
+            return
+        send_idx, recv_n = self._halo
+        cols = [f.reshape(len(f), -1) for f in fields]
+        widths = [c.shape[1] for c in cols]
+        ncols = sum(widths)
+        chunks = [np.concatenate([c[i].astype(float) for c in cols], axis=1) for i in send_idx]
+        recv = self._neighbour_alltoallv(chunks, recv_n, ncols)
+        off = 0
+        for f, c, wdt in zip(fields, cols, widths):
+            n_own = len(f) - len(recv)
+            c[n_own:] = recv[:, off:off + wdt]
+            off += wdt
+
+    # -- load balance ------------------------------------------------------------------
+    def imbalance(self, n_local):
+        counts = np.array(self.comm.allgather(n_local), dtype=float)
+        mean = counts.mean()
+        return 0.0 if mean == 0 else counts.max() / mean - 1.0
+
+    def maybe_rebalance(self, parts: Particles, resolution, force=False) -> Particles:
+        """Move slab bounds to equal particle counts when the imbalance passes the limit."""
+        if self.size == 1:
+            return parts
+        if not force and self.imbalance(parts.n_owned) <= self.imbalance_tol:
+            return parts
+        parts.drop_ghosts()
+        x0 = parts.x[:, 0]
+        lo = self.comm.allreduce(x0.min() if len(x0) else np.inf, op=MPI.MIN)
+        hi = self.comm.allreduce(x0.max() if len(x0) else -np.inf, op=MPI.MAX)
+        nbins = int(min(max(4 * self.size, np.ceil((hi - lo) / resolution) + 1), 1 << 20))
+        edges = np.linspace(lo, hi + resolution * 1e-6, nbins + 1)
+        hist = np.histogram(x0, bins=edges)[0].astype(np.int64)
+        self.comm.Allreduce(MPI.IN_PLACE, hist, op=MPI.SUM)
+        cum = np.cumsum(hist)
+        targets = cum[-1] * np.arange(1, self.size) / self.size
+        cut = np.searchsorted(cum, targets, side="left")
+        bounds = np.concatenate(([-np.inf], edges[cut + 1], [np.inf]))
+        bounds = np.maximum.accumulate(bounds)
+        # global move of everything to the new owners
+        dest = np.searchsorted(bounds, x0, side="right") - 1
+        order = np.argsort(dest, kind="stable")
+        send_n = np.bincount(dest, minlength=self.size).astype(np.int64)
+        recv_n = np.zeros(self.size, dtype=np.int64)
+        self.comm.Alltoall([send_n, MPI.INT64_T], [recv_n, MPI.INT64_T])
+        nc = parts.ncols()
+        send = parts.pack(order)
+        recv = np.empty((int(recv_n.sum()), nc))
+        sc, rc = send_n * nc, recv_n * nc
+        sd = np.cumsum(sc) - sc
+        rd = np.cumsum(rc) - rc
+        self.comm.Alltoallv([send, (sc, sd), MPI.DOUBLE], [recv, (rc, rd), MPI.DOUBLE])
+        self._set_bounds(bounds)
+        self.n_rebalance += 1
+        return Particles.unpack(recv, self.dim)

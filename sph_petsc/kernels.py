@@ -1,0 +1,49 @@
+"""Smoothing kernel: the cubic spline of the seed paper, eq. (2).
+
+    W(r, h) = C/h^D (1 - 3/2 z^2 + 3/4 z^3)     0 <= z < 1
+            = C/(4 h^D) (2 - z)^3               1 <= z < 2
+            = 0                                 z >= 2,        z = r/h
+
+with C = 10/(7 pi) in 2D and C = 1/pi in 3D (Monaghan & Lattanzio 1985, the M4 B-spline).
+The support radius is 2h.  These are Numba scalar functions so that every operator in
+:mod:`sph_petsc.operators` inlines them; nothing here knows about particles or MPI.
+"""
+
+import math
+
+from numba import njit
+
+SUPPORT = 2.0  # support radius in units of h
+
+
+def normalisation(dim, h):
+    """Return alpha_D = C / h^D for the cubic spline in ``dim`` dimensions."""
+    if dim == 2:
+        return 10.0 / (7.0 * math.pi * h * h)
+    if dim == 3:
+        return 1.0 / (math.pi * h ** 3)
+    raise ValueError(f"cubic spline defined for dim 2 or 3, not {dim}")
+
+
+@njit(cache=True, inline="always")
+def w(r, h, alpha):
+    """Kernel value W(r) for distance ``r``; ``alpha`` = C/h^D from :func:`normalisation`."""
+    z = r / h
+    if z < 1.0:
+        return alpha * (1.0 - 1.5 * z * z + 0.75 * z * z * z)
+    if z < 2.0:
+        t = 2.0 - z
+        return alpha * 0.25 * t * t * t
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def dwdr(r, h, alpha):
+    """Radial derivative dW/dr (<= 0).  The gradient is grad_i W_ij = dW/dr * r_ij / |r_ij|."""
+    z = r / h
+    if z < 1.0:
+        return alpha / h * (-3.0 * z + 2.25 * z * z)
+    if z < 2.0:
+        t = 2.0 - z
+        return -alpha / h * 0.75 * t * t
+    return 0.0

@@ -1,0 +1,171 @@
+"""Cell-list neighbour search (no MPI): particles -> neighbour lists in CSR form.
+
+The cell size equals the support radius, so the neighbours of a particle lie in the 3^D
+cells around its own.  Cells are those of a grid anchored at the origin (not at the local
+bounding box), and particles are bucketed by a stable counting sort of their persistent
+ids.  So the neighbour order of a row - cell offsets in a fixed order, then increasing
+pid within a cell - is the same on any number of ranks, which makes every SPH sum
+bit-identical across decompositions (rank-independent results up to the PPE tolerance).
+
+The result is a CSR structure ``(indptr, indices)`` over the query rows
+``0 .. n_query-1`` listing every *other* local particle (owned or ghost) with
+``|r_ij| < radius``; the self-pair is not listed.
+"""
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _bucket(x, by_pid, lo_cell, cell, ncell):
+    """Counting sort of the particles into cells; returns (start, order, cell of each particle)."""
+    n, dim = x.shape
+    total = 1
+    for d in range(dim):
+        total *= ncell[d]
+    key = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        k = 0
+        for d in range(dim):
+            c = int(np.floor(x[i, d] / cell)) - lo_cell[d]
+            c = min(max(c, 0), ncell[d] - 1)
+            k = k * ncell[d] + c
+        key[i] = k
+    start = np.zeros(total + 1, dtype=np.int64)
+    for i in range(n):
+        start[key[i] + 1] += 1
+    for c in range(total):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for s in range(n):
+        i = by_pid[s]
+        order[fill[key[i]]] = i
+        fill[key[i]] += 1
+    return start, order
+
+
+@njit(cache=True)
+def _cell_sorted(x, order):
+    n, dim = x.shape
+    xs = np.empty((dim, n))            # positions in cell order, one row per axis
+    for s in range(n):
+        for d in range(dim):
+            xs[d, s] = x[order[s], d]
+    return xs
+
+
+@njit(cache=True)
+def _scan2(x, xs, n_query, lo_cell, cell, ncell, start, order, radius2, indptr, indices):
+    """2D scan of the 3x3 cells around each query particle; returns the pair count.
+
+    Writes the first ``len(indices)`` pairs; the caller retries with a larger array when
+    the returned count exceeds it.
+    """
+    cap = indices.shape[0]
+    nx, nz = ncell[0], ncell[1]
+    m = 0
+    for i in range(n_query):
+        xi, zi = x[i, 0], x[i, 1]
+        cx = min(max(int(np.floor(xi / cell)) - lo_cell[0], 0), nx - 1)
+        cz = min(max(int(np.floor(zi / cell)) - lo_cell[1], 0), nz - 1)
+        for a in range(max(cx - 1, 0), min(cx + 2, nx)):
+            for b in range(max(cz - 1, 0), min(cz + 2, nz)):
+                k = a * nz + b
+                for s in range(start[k], start[k + 1]):
+                    t = xi - xs[0, s]
+                    u = zi - xs[1, s]
+                    if t * t + u * u < radius2:
+                        j = order[s]
+                        if j != i:
+                            if m < cap:
+                                indices[m] = j
+                            m += 1
+        indptr[i + 1] = m
+    return m
+
+
+@njit(cache=True)
+def _scan3(x, xs, n_query, lo_cell, cell, ncell, start, order, radius2, indptr, indices):
+    """3D scan of the 3x3x3 cells around each query particle; see :func:`_scan2`."""
+    cap = indices.shape[0]
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    m = 0
+    for i in range(n_query):
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+        cx = min(max(int(np.floor(xi / cell)) - lo_cell[0], 0), nx - 1)
+        cy = min(max(int(np.floor(yi / cell)) - lo_cell[1], 0), ny - 1)
+        cz = min(max(int(np.floor(zi / cell)) - lo_cell[2], 0), nz - 1)
+        for a in range(max(cx - 1, 0), min(cx + 2, nx)):
+            for b in range(max(cy - 1, 0), min(cy + 2, ny)):
+                for c in range(max(cz - 1, 0), min(cz + 2, nz)):
+                    k = (a * ny + b) * nz + c
+                    for s in range(start[k], start[k + 1]):
+                        t = xi - xs[0, s]
+                        u = yi - xs[1, s]
+                        v = zi - xs[2, s]
+                        if t * t + u * u + v * v < radius2:
+                            j = order[s]
+                            if j != i:
+                                if m < cap:
+                                    indices[m] = j
+                                m += 1
+        indptr[i + 1] = m
+    return m
+
+
+@njit(cache=True)
+def _prepare(x, pid, radius):
+    n, dim = x.shape
+    lo_cell = np.empty(dim, dtype=np.int64)
+    ncell = np.empty(dim, dtype=np.int64)
+    for d in range(dim):
+        lo = np.floor(x[:, d].min() / radius)
+        lo_cell[d] = int(lo)
+        ncell[d] = int(np.floor(x[:, d].max() / radius) - lo) + 1
+    by_pid = np.argsort(pid, kind="mergesort")
+    start, order = _bucket(x, by_pid, lo_cell, radius, ncell)
+    return lo_cell, ncell, start, order, _cell_sorted(x, order)
+
+
+class NeighbourSearch:
+    """Builds neighbour CSR lists; remembers the last pair count to size the next one."""
+
+    def __init__(self, radius):
+        self.radius = radius
+        self._capacity = 0
+
+    def __call__(self, x, n_query, pid):
+        """Neighbour CSR of rows ``0..n_query-1`` among all particles of ``x`` (shape (N, D)).
+
+        Parameters
+        ----------
+        x : (N, D) float array, owned particles first then ghosts.
+        n_query : number of leading rows to build lists for (the owned particles).
+        pid : (N,) persistent particle ids, which fix the order within each row.
+
+        Returns
+        -------
+        indptr : (n_query+1,) int64,  indices : (nnz,) int64 into ``x``; pairs with
+        ``|r_ij| < radius``.
+        """
+        n, dim = x.shape
+        indptr = np.zeros(n_query + 1, dtype=np.int64)
+        if n == 0 or n_query == 0:
+            return indptr, np.zeros(0, dtype=np.int64)
+        lo_cell, ncell, start, order, xs = _prepare(x, pid, self.radius)
+        scan = _scan2 if dim == 2 else _scan3
+        args = (x, xs, n_query, lo_cell, self.radius, ncell, start, order, self.radius ** 2, indptr)
+        cap = max(self._capacity, 8 * n_query)
+        indices = np.empty(cap, dtype=np.int64)
+        nnz = scan(*args, indices)
+        if nnz > cap:  # first call, or the flow compressed: once more with the exact size
+            indices = np.empty(nnz, dtype=np.int64)
+            scan(*args, indices)
+        self._capacity = int(1.1 * nnz) + 16
+        return indptr, indices[:nnz]
+
+
+def neighbour_lists(x, n_query, radius, pid):
+    """One-off neighbour CSR (see :class:`NeighbourSearch`)."""
+    return NeighbourSearch(radius)(x, n_query, pid)

@@ -1,0 +1,271 @@
+"""SPH operators: pure Numba sums over a neighbour CSR (no MPI, no PETSc).
+
+Notation: ``r_ij = x_i - x_j``, ``r = |r_ij|``, ``grad_i W_ij = dW/dr(r) r_ij / r``,
+``V_j = m_j / rho_j`` the particle volume (``dx^D``: the fluid is incompressible and every
+particle, fluid or wall, carries the same volume).  Rows ``i`` are the owned particles
+``0 .. n_rows-1``; neighbours ``j`` are any local particle (owned or ghost).  Wall particles
+take part in every sum with their own state (velocity of the wall, pressure from the PPE):
+the wall treatment is that of fixed wall particles of Koshizuka et al. (1998) / Shao & Lo
+(2003), see :mod:`sph_petsc.boundary`.
+
+Each function states the discrete formula it evaluates.
+"""
+
+import numpy as np
+from numba import njit
+
+from .kernels import dwdr, w
+
+FLUID = 0
+WALL = 1
+
+
+@njit(cache=True, inline="always")
+def brookshaw_factor(r, h, alpha, eta2):
+    """F_ij = -2 r dW/dr / (r^2 + eta^2) >= 0, the pair weight of the Laplacian.
+
+    Cleary & Monaghan (1999) / Brookshaw (1985) form, the seed's eq. (15) for constant
+    density:  lap f_i = sum_j V_j F_ij (f_j - f_i).  ``eta2`` (= 0.01 h^2) only guards r -> 0.
+    """
+    return -2.0 * r * dwdr(r, h, alpha) / (r * r + eta2)
+
+
+@njit(cache=True)
+def number_density(x, n_rows, indptr, indices, h, alpha):
+    """Kernel sum n_i = W(0) + sum_j W_ij over fluid and wall neighbours.
+
+    Used for free-surface detection (:func:`sph_petsc.boundary.free_surface`); compared
+    with the value n_0 of a full lattice.
+    """
+    out = np.empty(n_rows)
+    dim = x.shape[1]
+    for i in range(n_rows):
+        s = w(0.0, h, alpha)
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            r2 = 0.0
+            for d in range(dim):
+                t = x[i, d] - x[j, d]
+                r2 += t * t
+            s += w(np.sqrt(r2), h, alpha)
+        out[i] = s
+    return out
+
+
+@njit(cache=True)
+def pressure_acceleration(x, p, kind, n_rows, indptr, indices, h, alpha, vol, rho):
+    """-(1/rho) grad p_i by the symmetric form of the seed's eq. (6) (Liu & Liu 2003):
+
+        -(1/rho) grad p_i = - sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij
+                          = - sum_j V_j (p_i + p_j)/rho grad_i W_ij      (rho_i = rho_j).
+
+    It conserves momentum pairwise, and with p = 0 on free-surface particles it needs no
+    outside neighbours.  Evaluated on fluid rows only (wall rows get 0).
+    """
+    dim = x.shape[1]
+    out = np.zeros((n_rows, dim))
+    for i in range(n_rows):
+        if kind[i] != FLUID:
+            continue
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            r2 = 0.0
+            for d in range(dim):
+                t = x[i, d] - x[j, d]
+                r2 += t * t
+            r = np.sqrt(r2)
+            f = -vol * (p[i] + p[j]) / rho * dwdr(r, h, alpha) / r
+            for d in range(dim):
+                out[i, d] += f * (x[i, d] - x[j, d])
+    return out
+
+
+@njit(cache=True)
+def viscous_acceleration(x, u, kind, n_rows, indptr, indices, h, alpha, vol, nu, eta2):
+    """nu lap u_i by the laminar form of Morris, Fox & Zhu (1997):
+
+        nu lap u_i = sum_j V_j nu F_ij (u_j - u_i),   F_ij from :func:`brookshaw_factor`.
+
+    The physical kinematic viscosity enters directly; no artificial viscosity (seed eq. 9,
+    DESIGN).  Wall particles carry the wall velocity, which gives a no-slip wall.
+    """
+    dim = x.shape[1]
+    out = np.zeros((n_rows, dim))
+    for i in range(n_rows):
+        if kind[i] != FLUID:
+            continue
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            r2 = 0.0
+            for d in range(dim):
+                t = x[i, d] - x[j, d]
+                r2 += t * t
+            f = vol * nu * brookshaw_factor(np.sqrt(r2), h, alpha, eta2)
+            for d in range(dim):
+                out[i, d] += f * (u[j, d] - u[i, d])
+    return out
+
+
+@njit(cache=True, inline="always")
+def _inverse_or_identity(b, out):
+    """out = b^-1 for a 2x2 or 3x3 matrix, or the identity when |det b| < 1e-3."""
+    dim = b.shape[0]
+    if dim == 2:
+        det = b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]
+    else:
+        det = (b[0, 0] * (b[1, 1] * b[2, 2] - b[1, 2] * b[2, 1])
+               - b[0, 1] * (b[1, 0] * b[2, 2] - b[1, 2] * b[2, 0])
+               + b[0, 2] * (b[1, 0] * b[2, 1] - b[1, 1] * b[2, 0]))
+    if abs(det) < 1e-3:
+        for a in range(dim):
+            for c in range(dim):
+                out[a, c] = 1.0 if a == c else 0.0
+        return
+    if dim == 2:
+        out[0, 0] = b[1, 1] / det
+        out[0, 1] = -b[0, 1] / det
+        out[1, 0] = -b[1, 0] / det
+        out[1, 1] = b[0, 0] / det
+    else:
+        for a in range(3):
+            for c in range(3):
+                # cofactor of b[c, a], cyclic index form
+                a1, a2 = (c + 1) % 3, (c + 2) % 3
+                c1, c2 = (a + 1) % 3, (a + 2) % 3
+                out[a, c] = (b[a1, c1] * b[a2, c2] - b[a1, c2] * b[a2, c1]) / det
+
+
+@njit(cache=True)
+def divergence(x, u, n_rows, indptr, indices, h, alpha, vol):
+    """Kernel-gradient-corrected divergence (Bonet & Lok 1999), exact for linear fields:
+
+        div u_i = sum_j V_j (u_j - u_i) . (L_i grad_i W_ij),
+        L_i = B_i^-1,  B_i = sum_j V_j grad_i W_ij (x) (x_j - x_i).
+
+    The seed's eq. (16) as printed is a gradient-type symmetric form; this right-hand side
+    of the PPE is consistent to first order in the interior and near walls and surfaces.
+    Where B_i is near-singular (|det| < 1e-3, a particle with few neighbours) L_i = I,
+    the plain difference form.
+    """
+    dim = x.shape[1]
+    out = np.zeros(n_rows)
+    b = np.zeros((dim, dim))
+    lmat = np.zeros((dim, dim))
+    g = np.zeros(dim)
+    for i in range(n_rows):
+        b[:] = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            r2 = 0.0
+            for d in range(dim):
+                t = x[i, d] - x[j, d]
+                r2 += t * t
+            r = np.sqrt(r2)
+            f = vol * dwdr(r, h, alpha) / r
+            for a in range(dim):
+                for c in range(dim):
+                    b[a, c] += f * (x[i, a] - x[j, a]) * (x[j, c] - x[i, c])
+        _inverse_or_identity(b, lmat)
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            r2 = 0.0
+            for d in range(dim):
+                t = x[i, d] - x[j, d]
+                r2 += t * t
+            r = np.sqrt(r2)
+            f = vol * dwdr(r, h, alpha) / r
+            for d in range(dim):
+                g[d] = f * (x[i, d] - x[j, d])
+            for a in range(dim):
+                grad_a = 0.0
+                for c in range(dim):
+                    grad_a += lmat[a, c] * g[c]
+                s += (u[j, a] - u[i, a]) * grad_a
+        out[i] = s
+    return out
+
+
+@njit(cache=True)
+def laplacian(x, f, n_rows, indptr, indices, h, alpha, vol, eta2):
+    """lap f_i = sum_j V_j F_ij (f_j - f_i): the operator whose negative the PPE assembles."""
+    dim = x.shape[1]
+    out = np.zeros(n_rows)
+    for i in range(n_rows):
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            r2 = 0.0
+            for d in range(dim):
+                t = x[i, d] - x[j, d]
+                r2 += t * t
+            s += vol * brookshaw_factor(np.sqrt(r2), h, alpha, eta2) * (f[j] - f[i])
+        out[i] = s
+    return out
+
+
+@njit(cache=True)
+def ppe_rows(x, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, vol, eta2):
+    """Local CSR (global column numbers) of A p' = b, A = -V_i lap, symmetric positive definite.
+
+    ``row[j]`` is the global PPE unknown number of local particle j, -1 for a Dirichlet
+    particle (free surface: p' = ``dirichlet[j]``) and -2 for a particle outside the
+    system (a wall particle with no fluid neighbour), which contributes nothing (zero flux).
+    For an unknown row i with pair weight a_ij = V_i V_j F_ij:
+
+        A_ii = sum_{j unknown or Dirichlet} a_ij,   A_ij = -a_ij  (j unknown),
+        b_i  = V_i rhs_source_i + sum_{j Dirichlet} a_ij dirichlet_j.
+
+    a_ij = a_ji bit for bit (it depends on |r_ij| and the product V_i V_j only), so A is
+    symmetric across ranks; every row with a Dirichlet neighbour is strictly diagonally
+    dominant, which makes A positive definite on every component that touches the surface.
+    The diagonal is stored first in each row.
+    """
+    dim = x.shape[1]
+    n_unknown = 0
+    for i in range(n_rows):
+        if row[i] >= 0:
+            n_unknown += 1
+    indptr_a = np.zeros(n_unknown + 1, dtype=np.int64)
+    r_i = 0
+    for i in range(n_rows):
+        if row[i] < 0:
+            continue
+        m = 1
+        for k in range(indptr[i], indptr[i + 1]):
+            if row[indices[k]] >= 0:
+                m += 1
+        indptr_a[r_i + 1] = indptr_a[r_i] + m
+        r_i += 1
+    cols = np.empty(indptr_a[-1], dtype=np.int32)
+    vals = np.empty(indptr_a[-1])
+    rhs = np.empty(n_unknown)
+    r_i = 0
+    for i in range(n_rows):
+        if row[i] < 0:
+            continue
+        base = indptr_a[r_i]
+        cols[base] = row[i]
+        diag = 0.0
+        b = vol * rhs_source[i]
+        m = 1
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            if row[j] == -2:
+                continue
+            r2 = 0.0
+            for d in range(dim):
+                t = x[i, d] - x[j, d]
+                r2 += t * t
+            a = vol * vol * brookshaw_factor(np.sqrt(r2), h, alpha, eta2)
+            diag += a
+            if row[j] >= 0:
+                cols[base + m] = row[j]
+                vals[base + m] = -a
+                m += 1
+            else:
+                b += a * dirichlet[j]
+        vals[base] = diag
+        rhs[r_i] = b
+        r_i += 1
+    return indptr_a, cols, vals, rhs

@@ -1,0 +1,112 @@
+"""Run output: HDF5 snapshots, the wall-elevation CSV and ``summary.json``.
+
+Snapshot layout (one file per output time, ``snapshots/snap_NNNNN.h5``)::
+
+    /position  (N, D) float64   m, tank frame
+    /velocity  (N, D) float64   m/s, tank frame
+    /pressure  (N,)   float64   Pa
+    /kind      (N,)   int8      0 fluid, 1 wall
+    /gid       (N,)   int64     persistent particle id (independent of the rank count)
+    attrs: time [s], step, dim, ranks, case (the validated case as YAML)
+
+Rows are in rank order (rank 0's particles first), not sorted by gid.  Under mpirun with
+an MPI-enabled h5py every rank writes its rows collectively (``driver='mpio'``);
+otherwise the rows are gathered to rank 0, which writes the file.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+
+import numpy as np
+import yaml
+from mpi4py import MPI
+
+
+def _h5py():
+    import h5py
+
+    return h5py
+
+
+class SnapshotWriter:
+    def __init__(self, comm, out_dir, case):
+        self.comm = comm
+        self.dir = os.path.join(out_dir, "snapshots")
+        self.case_yaml = yaml.safe_dump(case.to_dict(), sort_keys=False)
+        h5py = _h5py()
+        self.parallel = comm.Get_size() > 1 and h5py.get_config().mpi
+        if comm.Get_rank() == 0:
+            os.makedirs(self.dir, exist_ok=True)
+        comm.Barrier()
+        self.files = []
+
+    def write(self, index, step, t, parts):
+        h5py = _h5py()
+        comm, n = self.comm, parts.n_owned
+        fields = {"position": parts.x[:n], "velocity": parts.u[:n], "pressure": parts.p[:n],
+                  "kind": parts.kind[:n], "gid": parts.pid[:n]}
+        path = os.path.join(self.dir, f"snap_{index:05d}.h5")
+        attrs = {"time": t, "step": step, "dim": parts.dim, "ranks": comm.Get_size(), "case": self.case_yaml}
+        if self.parallel:
+            counts = comm.allgather(n)
+            start, total = sum(counts[:comm.Get_rank()]), sum(counts)
+            with h5py.File(path, "w", driver="mpio", comm=comm) as f:
+                for name, arr in fields.items():
+                    dset = f.create_dataset(name, (total,) + arr.shape[1:], dtype=arr.dtype)
+                    with dset.collective:
+                        dset[start:start + n] = arr
+                f.attrs.update(attrs)
+        else:
+            gathered = {k: comm.gather(v, root=0) for k, v in fields.items()}
+            if comm.Get_rank() == 0:
+                with h5py.File(path, "w") as f:
+                    for name, parts_ in gathered.items():
+                        f.create_dataset(name, data=np.concatenate(parts_))
+                    f.attrs.update(attrs)
+        self.files.append((t, os.path.basename(path)))
+
+
+class ElevationCSV:
+    """Rank 0 appends ``time, left, right`` rows (elevation above still water, m)."""
+
+    def __init__(self, comm, out_dir):
+        self.root = comm.Get_rank() == 0
+        self.fh = None
+        if self.root:
+            self.fh = open(os.path.join(out_dir, "wall_elevation.csv"), "w", newline="")
+            self.writer = csv.writer(self.fh)
+            self.writer.writerow(["time", "left", "right"])
+
+    def add(self, t, left, right):
+        if self.root:
+            self.writer.writerow([f"{t:.6f}", f"{left:.6e}", f"{right:.6e}"])
+
+    def close(self):
+        if self.fh:
+            self.fh.close()
+            self.fh = None
+
+
+def write_summary(comm, out_dir, summary):
+    if comm.Get_rank() == 0:
+        tmp = os.path.join(out_dir, "summary.json.tmp")
+        with open(tmp, "w") as fh:
+            json.dump(summary, fh, indent=2)
+            fh.write("\n")
+        os.replace(tmp, os.path.join(out_dir, "summary.json"))
+    comm.Barrier()
+
+
+def read_snapshot(path):
+    """Read one snapshot into a dict of arrays sorted by gid (for tests and tools)."""
+    h5py = _h5py()
+    with h5py.File(path, "r") as f:
+        data = {k: f[k][()] for k in f}
+        data.update({k: f.attrs[k] for k in f.attrs})
+    order = np.argsort(data["gid"])
+    for k in ("position", "velocity", "pressure", "kind", "gid"):
+        data[k] = data[k][order]
+    return data

@@ -1,0 +1,105 @@
+"""Distributed pressure Poisson solve: local CSR arrays in, PETSc MPIAIJ + KSP out.
+
+Knows nothing of SPH.  Each rank passes the rows it owns (contiguous global numbers,
+offset by an exclusive scan) as CSR with *global* column indices; the matrix is created
+with ``MatMPIAIJSetPreallocationCSR``, i.e. exact preallocation from that CSR.
+
+Options follow the usual precedence: code defaults (CG + hypre BoomerAMG), then the
+case file's ``solver`` section, then anything on the command line (``-ksp_type``,
+``-pc_type``, ``-pc_hypre_boomeramg_*``, ``-ksp_rtol``, ``-options_file`` ...), which
+wins; ``setFromOptions`` is called once, last.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from petsc4py import PETSc
+
+
+class SolverError(RuntimeError):
+    """The KSP did not converge; raised on every rank (the reason is collective)."""
+
+
+CODE_DEFAULTS = {"ksp_type": "cg", "pc_type": "hypre", "pc_hypre_type": "boomeramg"}
+
+
+def _option_text(v):
+    if v is None:
+        return None
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return str(v)
+
+
+def set_default_options(defaults: dict) -> None:
+    """Put ``defaults`` into PETSc's options database unless the user already set them."""
+    opts = PETSc.Options()
+    for key, value in defaults.items():
+        if not opts.hasName(key):
+            opts.setValue(key, _option_text(value))
+
+
+_REASONS = {getattr(PETSc.KSP.ConvergedReason, k): k for k in dir(PETSc.KSP.ConvergedReason)
+            if not k.startswith("_") and isinstance(getattr(PETSc.KSP.ConvergedReason, k), int)}
+
+
+class PPESolver:
+    """Assemble and solve A x = b each step with one persistent KSP."""
+
+    def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None):
+        self.comm = comm
+        defaults = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
+        defaults.update(petsc_options or {})
+        set_default_options(defaults)
+        self.ksp = PETSc.KSP().create(comm=comm)
+        self.ksp.setFromOptions()
+        self.A = None
+        self._last_local_size = None
+
+    def assemble(self, indptr, cols, vals):
+        """Build the distributed matrix from this rank's rows (global column numbers)."""
+        if self.A is not None:
+            self.A.destroy()
+        n = len(indptr) - 1
+        csr = (indptr.astype(PETSc.IntType), cols.astype(PETSc.IntType, copy=False), vals)
+        A = PETSc.Mat().createAIJ(size=((n, None), (n, None)), csr=csr, comm=self.comm)
+        A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
+        A.setOption(PETSc.Mat.Option.SPD, True)
+        A.assemble()
+        self.A = A
+        return A.getSize()[0]
+
+    def solve(self, rhs):
+        """Solve with the last assembled matrix; return (solution, iterations).
+
+        Raises :class:`SolverError` (on all ranks) if the KSP diverged.
+        """
+        A = self.A
+        if A.getSize()[0] == 0:
+            return np.zeros(0), 0
+        b = A.createVecLeft()
+        x = A.createVecRight()
+        b.array[:] = rhs
+        if A.getSizes() != self._last_local_size:
+            self.ksp.reset()  # PETSc cannot change the sizes of a set-up KSP; options are kept
+            self._last_local_size = A.getSizes()
+        self.ksp.setOperators(A)
+        self.ksp.solve(b, x)
+        reason = self.ksp.getConvergedReason()
+        its = self.ksp.getIterationNumber()
+        sol = x.array.copy()
+        b.destroy()
+        x.destroy()
+        if reason < 0:
+            raise SolverError(f"PPE solve did not converge: {_REASONS.get(reason, reason)} after {its} iterations "
+                              f"(residual {self.ksp.getResidualNorm():.3e})")
+        return sol, its
+
+    def describe(self):
+        pc = self.ksp.getPC()
+        return f"{self.ksp.getType()}+{pc.getType()}" + (f"/{pc.getHYPREType()}" if pc.getType() == "hypre" else "")
+
+    def destroy(self):
+        if self.A is not None:
+            self.A.destroy()
+        self.ksp.destroy()

@@ -1,0 +1,135 @@
+"""The SMAC-SPH time step (Sakai et al. 2004; seed paper section 2.2).
+
+    predictor  (11)  u* = u_n + dt (-grad p_n / rho + nu lap u_n + f(t_n))
+    PPE        (14)  lap p' = (rho / dt) div u*        p' = -p_n on the free surface
+    corrector  (12)  u_{n+1} = u* - (dt / rho) grad p'
+               (13)  p_{n+1} = p_n + p'
+    move             x_{n+1} = x_n + dt u_{n+1}          (symplectic Euler)
+
+The same symmetric gradient (eq. 6) is used for p_n and p', so by linearity
+u_{n+1} = u_n + dt(-grad p_{n+1}/rho + nu lap u_n + f) exactly: the SMAC identity (10).
+The flow is computed in the frame of the tank: a harmonic tank motion x_T = A sin(wt)
+enters as the body force f = (A w^2 sin(wt), -g) (DESIGN.md), and walls are at rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from . import boundary, operators as op
+from .kernels import SUPPORT, normalisation
+from .neighbors import NeighbourSearch
+
+
+@dataclass
+class StepStats:
+    iterations: int
+    n_surface: int
+    max_speed: float
+
+
+class SMACScheme:
+    def __init__(self, case, decomposition, ppe, phases):
+        self.case = case
+        self.decomp = decomposition
+        self.ppe = ppe
+        self.phases = phases
+        self.comm = decomposition.comm
+        pc = case.particles
+        self.dim = case.dim
+        self.dx = pc.spacing
+        self.h = pc.h
+        self.support = SUPPORT * self.h
+        self.alpha = normalisation(self.dim, self.h)
+        self.vol = self.dx ** self.dim
+        self.eta2 = 0.01 * self.h ** 2
+        self.rho = case.fluid.density
+        self.nu = case.fluid.viscosity if case.physics.viscosity else 0.0
+        self.dt = case.time.dt
+        self.n0 = boundary.full_lattice_density(self.dim, self.dx, self.h, self.alpha)
+        self.beta = case.physics.free_surface_threshold
+        self.neighbours = NeighbourSearch(self.support)
+
+    def body_force(self, t):
+        f = np.zeros(self.dim)
+        f[-1] = -self.case.fluid.gravity
+        m = self.case.motion
+        if m.type == "harmonic":
+            omega = 2 * np.pi / m.period
+            f["xy".index(m.axis)] += m.amplitude * omega ** 2 * np.sin(omega * t)
+        return f
+
+    def step(self, parts, t):
+        """Advance ``parts`` (owned particles) from t to t + dt; return (parts, StepStats)."""
+        ph, decomp, dt, rho = self.phases, self.decomp, self.dt, self.rho
+        h, alpha, vol, eta2 = self.h, self.alpha, self.vol, self.eta2
+        with ph("halo"):
+            parts = decomp.migrate(parts)
+            parts = decomp.maybe_rebalance(parts, self.dx / 4)
+            decomp.exchange_halo(parts)
+        n = parts.n_owned
+        x, kind = parts.x, parts.kind
+        with ph("neighbours"):
+            indptr, indices = self.neighbours(x, n, parts.pid)
+        with ph("operators"):
+            own_kind = kind[:n]
+            fluid = own_kind == op.FLUID
+            density = op.number_density(x, n, indptr, indices, h, alpha)
+            surface = boundary.free_surface(own_kind, density, self.n0, self.beta)
+            code = boundary.classify(own_kind, surface, indptr, indices, kind)
+            acc = op.pressure_acceleration(x, parts.p, kind, n, indptr, indices, h, alpha, vol, rho)
+            if self.nu > 0:
+                acc += op.viscous_acceleration(x, parts.u, kind, n, indptr, indices, h, alpha, vol, self.nu, eta2)
+            acc[fluid] += self.body_force(t)
+            u_star = parts.u.copy()
+            u_star[:n][fluid] += dt * acc[fluid]
+            unknown = code == 0
+            n_unknown = int(unknown.sum())
+            offset = self.comm.exscan(n_unknown) or 0
+            row = np.empty(parts.n_total, dtype=np.float64)
+            row[:n] = code
+            row[:n][unknown] = offset + np.arange(n_unknown)
+        with ph("halo"):
+            decomp.update_ghosts(u_star, row)
+        with ph("operators"):
+            row = row.astype(np.int64)
+            source = -(rho / dt) * op.divergence(x, u_star, n, indptr, indices, h, alpha, vol)
+            dirichlet = -parts.p
+        with ph("ppe_assembly"):
+            a_ptr, a_cols, a_vals, rhs = op.ppe_rows(x, row, dirichlet, source, n, indptr, indices,
+                                                     h, alpha, vol, eta2)
+            self.ppe.assemble(a_ptr, a_cols, a_vals)
+        with ph("ppe_solve"):
+            sol, its = self.ppe.solve(rhs)
+        with ph("operators"):
+            p_prime = np.zeros(parts.n_total)
+            own = p_prime[:n]
+            own[unknown] = sol
+            own[~unknown] = -parts.p[:n][~unknown]   # p_{n+1} = 0 on the surface and outside the system
+        with ph("halo"):
+            decomp.update_ghosts(p_prime)
+        with ph("operators"):
+            acc = op.pressure_acceleration(x, p_prime, kind, n, indptr, indices, h, alpha, vol, rho)
+            u_new = u_star[:n]
+            u_new[fluid] += dt * acc[fluid]
+            parts.drop_ghosts()
+            parts.u = u_new
+            parts.p = parts.p + own
+            parts.x = x[:n].copy()
+            parts.x[fluid] += dt * u_new[fluid]
+            speed2 = float((u_new[fluid] ** 2).sum(axis=1).max()) if fluid.any() else 0.0
+        return parts, StepStats(its, int(surface.sum()), np.sqrt(speed2))
+
+    def warmup(self, parts):
+        """Compile (or load from cache) every Numba kernel on a copy of the real data."""
+        n = parts.n_owned
+        indptr, indices = self.neighbours(parts.x, n, parts.pid)
+        args = (n, indptr, indices, self.h, self.alpha)
+        op.number_density(parts.x, *args)
+        op.pressure_acceleration(parts.x, parts.p, parts.kind, *args, self.vol, self.rho)
+        op.viscous_acceleration(parts.x, parts.u, parts.kind, *args, self.vol, 1e-6, self.eta2)
+        op.divergence(parts.x, parts.u, *args, self.vol)
+        row = np.full(parts.n_total, -2, dtype=np.int64)
+        op.ppe_rows(parts.x, row, parts.p, np.zeros(n), *args, self.vol, self.eta2)
+        self.comm.Barrier()

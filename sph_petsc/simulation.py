@@ -1,0 +1,149 @@
+"""Wires a case to the pieces (particles, slabs, scheme, PPE, output) and runs the time loop."""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import time
+
+import numpy as np
+from mpi4py import MPI
+
+from . import geometry
+from .decomposition import MigrationError, SlabDecomposition
+from .kernels import SUPPORT
+from .operators import FLUID
+from .output import ElevationCSV, SnapshotWriter, write_summary
+from .particles import Particles
+from .ppe import PPESolver, SolverError
+from .probes import WallElevation
+from .scheme import SMACScheme
+from .timing import PHASES, Phases
+
+log = logging.getLogger("sph_petsc")
+
+
+class BlowUpError(RuntimeError):
+    """The solution stopped being finite."""
+
+
+COLLECTIVE_ERRORS = (SolverError, MigrationError, BlowUpError)  # raised on all ranks together
+
+
+def initial_particles(case, x_lo, x_hi):
+    """This rank's share of the initial state: lattice, velocity, hydrostatic pressure."""
+    x, kind, pid = geometry.generate(case, x_lo, x_hi)
+    u = geometry.initial_velocity(case, x)
+    u[kind != FLUID] = 0.0
+    fl = case.fluid
+    p = np.maximum(fl.density * fl.gravity * (case.fill.depth - x[:, -1]), 0.0)
+    return Particles(x, u, p, kind, pid)
+
+
+class Simulation:
+    def __init__(self, case, comm, out_dir, quiet=False):
+        self.case, self.comm, self.out_dir, self.quiet = case, comm, out_dir, quiet
+        self.rank, self.size = comm.Get_rank(), comm.Get_size()
+        self.t_created = time.perf_counter()
+        if self.rank == 0:
+            os.makedirs(out_dir, exist_ok=True)
+        comm.Barrier()
+        dx, n_layers = case.particles.spacing, case.particles.layers
+        x_lo, x_hi = -n_layers * dx, case.tank.size[0] + n_layers * dx
+        self.decomp = SlabDecomposition(comm, case.dim, SUPPORT * case.particles.h, x_lo, x_hi)
+        a, b = self.decomp.slab
+        parts = initial_particles(case, a, b)
+        self.parts = self.decomp.maybe_rebalance(parts, dx / 4, force=True)
+        self.n_fluid, self.n_wall = geometry.counts(case)
+        self.phases = Phases()
+        s = case.solver
+        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options)
+        self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
+        self.elevation = WallElevation(case)
+
+    def _global_fluid(self):
+        return self.comm.allreduce(int((self.parts.kind[:self.parts.n_owned] == FLUID).sum()), op=MPI.SUM)
+
+    def run(self):
+        case, comm = self.case, self.comm
+        dt, t_end = case.time.dt, case.time.t_end
+        n_steps = int(round(t_end / dt))
+        out_every = int(round(case.time.output_interval / dt)) if case.time.output_interval > 0 else 0
+        elev_every = max(1, int(round(case.output.elevation_interval / dt)))
+        snaps = SnapshotWriter(comm, self.out_dir, case) if case.output.snapshots and out_every else None
+        elev = ElevationCSV(comm, self.out_dir)
+        summary = {"case": case.name, "ranks": self.size, "dim": case.dim, "n_fluid": self.n_fluid,
+                   "n_wall": self.n_wall, "dt": dt, "t_end": t_end, "steps": 0, "status": "running",
+                   "solver": self.ppe.describe()}
+        log.info("%s: %d fluid + %d wall particles, %d steps of %.3g s on %d rank(s), PPE %s",
+                 case.name, self.n_fluid, self.n_wall, n_steps, dt, self.size, summary["solver"])
+
+        self.scheme.warmup(self.parts)
+        t_loop = time.perf_counter()
+        its_all, max_speed, max_elev = [], 0.0, np.full(2, -np.inf)
+        cfl_warned = False
+        h = case.particles.h
+        step, t = 0, 0.0
+        next_progress = t_loop + case.output.progress_interval
+        error = None
+        try:
+            if snaps:
+                with self.phases("output"):
+                    snaps.write(0, 0, 0.0, self.parts)
+            with self.phases("output"):
+                e = self.elevation.measure(comm, self.parts)
+                elev.add(0.0, *e)
+            while step < n_steps:
+                self.parts, stats = self.scheme.step(self.parts, t)
+                step += 1
+                t = step * dt
+                its_all.append(stats.iterations)
+                speed = comm.allreduce(stats.max_speed, op=MPI.MAX)
+                if not math.isfinite(speed):
+                    raise BlowUpError(f"non-finite velocity at step {step} (t = {t:.4f} s)")
+                max_speed = max(max_speed, speed)
+                if not cfl_warned and speed > 0 and dt > case.physics.cfl * h / speed:
+                    log.warning("CFL: dt = %.3g s exceeds %.2f h/|u|max = %.3g s at t = %.3f s",
+                                dt, case.physics.cfl, case.physics.cfl * h / speed, t)
+                    cfl_warned = True
+                with self.phases("output"):
+                    if step % elev_every == 0:
+                        e = self.elevation.measure(comm, self.parts)
+                        max_elev = np.maximum(max_elev, e)
+                        elev.add(t, *e)
+                    if snaps and step % out_every == 0:
+                        snaps.write(step // out_every, step, t, self.parts)
+                now = time.perf_counter()
+                if not self.quiet and now >= next_progress:
+                    rate = (now - t_loop) / step
+                    log.info("t = %7.3f s  step %6d/%d  PPE its %3d  %.2f ms/step  ETA %5.0f s",
+                             t, step, n_steps, stats.iterations, 1e3 * rate, rate * (n_steps - step))
+                    next_progress = now + case.output.progress_interval
+        except COLLECTIVE_ERRORS as exc:
+            # raised on every rank together: the summary can still be written collectively.
+            # Any other exception propagates at once and the CLI aborts all ranks.
+            error = exc
+        wall = time.perf_counter() - t_loop
+        elev.close()
+        phases = {k: comm.allreduce(v, op=MPI.MAX) for k, v in self.phases.seconds.items()}
+        its = np.array(its_all) if its_all else np.zeros(1)
+        summary.update({
+            "steps": step, "t_final": t, "status": "ok" if error is None else f"failed: {error}",
+            "wall_seconds": wall, "total_seconds": time.perf_counter() - self.t_created,
+            "seconds_per_step": wall / max(step, 1),
+            "ppe_iterations_mean": float(its.mean()), "ppe_iterations_max": int(its.max()),
+            "max_speed": max_speed, "n_fluid_final": self._global_fluid(),
+            "max_wall_elevation_left": float(max_elev[0]), "max_wall_elevation_right": float(max_elev[1]),
+            "rebalances": self.decomp.n_rebalance,
+            "phase_seconds": {k: phases[k] for k in PHASES},
+            "config": case.to_dict(),
+        })
+        write_summary(comm, self.out_dir, summary)
+        if error is not None:
+            raise error
+        log.info("done: %d steps in %.1f s (%.2f ms/step), PPE its mean %.1f max %d, max rise L %.4f R %.4f m",
+                 step, wall, 1e3 * summary["seconds_per_step"], summary["ppe_iterations_mean"],
+                 summary["ppe_iterations_max"], max_elev[0], max_elev[1])
+        self.ppe.destroy()
+        return summary
