@@ -16,7 +16,9 @@ Walls
     that does not move (Koshizuka et al. 1998; Shao & Lo 2003).  This keeps the pair form
     of the Laplacian symmetric, so the PPE stays SPD for CG.  A wall particle is in the
     system only if a fluid particle lies within its support; the others are left out
-    (zero flux) and keep p = 0.
+    (zero flux) and keep p = 0.  Wall particles are never free-surface particles:
+    applying the surface test to them too (as MPS codes do) was tried and made the fluid
+    corner at the meniscus unstable.
 """
 
 import numpy as np
@@ -38,20 +40,14 @@ def full_lattice_density(dim, dx, h, alpha):
     return float(sum(w(ri, h, alpha) for ri in r))
 
 
-def free_surface(kind, density, n0, beta):
-    """Boolean mask of free-surface fluid particles (owned rows)."""
-    return (kind == FLUID) & (density < beta * n0)
+def classify(kind, density, n0, beta, indptr, indices, kind_all):
+    """Row code per owned particle: 0 = PPE unknown, DIRICHLET (surface) or EXCLUDED.
 
-
-def classify(kind, surface, indptr, indices, kind_all):
-    """Row code per owned particle: 0 = unknown, DIRICHLET, or EXCLUDED.
-
-    ``kind_all`` covers owned and ghost particles; a wall particle is an unknown when at
-    least one of its neighbours is fluid.
+    ``density`` is the kernel sum of the owned rows, ``kind_all`` the kind of every local
+    particle (owned and ghost).  Walls without a fluid neighbour are EXCLUDED; every
+    fluid particle with ``density < beta * n0`` is a free-surface particle.
     """
-    n = len(kind)
-    code = np.zeros(n, dtype=np.int64)
-    code[surface] = DIRICHLET
+    code = np.where((kind == FLUID) & (density < beta * n0), DIRICHLET, 0).astype(np.int64)
     walls = np.nonzero(kind == WALL)[0]
     if walls.size:
         is_fluid = (kind_all == FLUID).astype(np.int64)

@@ -53,17 +53,22 @@ def number_density(x, n_rows, indptr, indices, h, alpha):
 
 
 @njit(cache=True)
-def pressure_acceleration(x, p, kind, n_rows, indptr, indices, h, alpha, vol, rho):
-    """-(1/rho) grad p_i by the symmetric form of the seed's eq. (6) (Liu & Liu 2003):
+def pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, h, alpha, vol, rho):
+    """-(1/rho) grad p_i by the kernel-corrected difference form (Bonet & Lok 1999):
 
-        -(1/rho) grad p_i = - sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij
-                          = - sum_j V_j (p_i + p_j)/rho grad_i W_ij      (rho_i = rho_j).
+        -(1/rho) grad p_i = -(1/rho) sum_j V_j (p_j - p_i) L_i grad_i W_ij,
 
-    It conserves momentum pairwise, and with p = 0 on free-surface particles it needs no
-    outside neighbours.  Evaluated on fluid rows only (wall rows get 0).
+    exact for linear pressure fields wherever L_i exists (interior, walls and free
+    surface alike), so a hydrostatic field is an exact equilibrium.  The seed's eq. (6)
+    (symmetric form, p_i + p_j) was tried first: with the kernel support truncated at the
+    free surface its gradient of p' is inconsistent with the PPE Laplacian, and the
+    projection *amplified* the divergence there four-fold (tests/test_operators.py keeps
+    the measurement), so particles near the surface blew up within 0.5 s of still water.
+    ``lmat`` is from :func:`kernel_correction`.  Evaluated on fluid rows only.
     """
     dim = x.shape[1]
     out = np.zeros((n_rows, dim))
+    g = np.zeros(dim)
     for i in range(n_rows):
         if kind[i] != FLUID:
             continue
@@ -74,9 +79,14 @@ def pressure_acceleration(x, p, kind, n_rows, indptr, indices, h, alpha, vol, rh
                 t = x[i, d] - x[j, d]
                 r2 += t * t
             r = np.sqrt(r2)
-            f = -vol * (p[i] + p[j]) / rho * dwdr(r, h, alpha) / r
+            f = -vol * (p[j] - p[i]) / rho * dwdr(r, h, alpha) / r
             for d in range(dim):
-                out[i, d] += f * (x[i, d] - x[j, d])
+                g[d] = f * (x[i, d] - x[j, d])
+            for a in range(dim):
+                acc = 0.0
+                for c in range(dim):
+                    acc += lmat[i, a, c] * g[c]
+                out[i, a] += acc
     return out
 
 
@@ -136,22 +146,16 @@ def _inverse_or_identity(b, out):
 
 
 @njit(cache=True)
-def divergence(x, u, n_rows, indptr, indices, h, alpha, vol):
-    """Kernel-gradient-corrected divergence (Bonet & Lok 1999), exact for linear fields:
+def kernel_correction(x, n_rows, indptr, indices, h, alpha, vol):
+    """L_i = B_i^-1,  B_i = sum_j V_j grad_i W_ij (x) (x_j - x_i)  (Bonet & Lok 1999).
 
-        div u_i = sum_j V_j (u_j - u_i) . (L_i grad_i W_ij),
-        L_i = B_i^-1,  B_i = sum_j V_j grad_i W_ij (x) (x_j - x_i).
-
-    The seed's eq. (16) as printed is a gradient-type symmetric form; this right-hand side
-    of the PPE is consistent to first order in the interior and near walls and surfaces.
-    Where B_i is near-singular (|det| < 1e-3, a particle with few neighbours) L_i = I,
-    the plain difference form.
+    With L_i the corrected gradient sum_j V_j (f_j - f_i) L_i grad_i W_ij is exact for
+    linear f.  Where B_i is near-singular (|det| < 1e-3, a particle with few neighbours)
+    L_i = I, the plain difference form.  Returns an (n_rows, D, D) array.
     """
     dim = x.shape[1]
-    out = np.zeros(n_rows)
+    out = np.empty((n_rows, dim, dim))
     b = np.zeros((dim, dim))
-    lmat = np.zeros((dim, dim))
-    g = np.zeros(dim)
     for i in range(n_rows):
         b[:] = 0.0
         for k in range(indptr[i], indptr[i + 1]):
@@ -165,7 +169,25 @@ def divergence(x, u, n_rows, indptr, indices, h, alpha, vol):
             for a in range(dim):
                 for c in range(dim):
                     b[a, c] += f * (x[i, a] - x[j, a]) * (x[j, c] - x[i, c])
-        _inverse_or_identity(b, lmat)
+        _inverse_or_identity(b, out[i])
+    return out
+
+
+@njit(cache=True)
+def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol):
+    """Kernel-corrected divergence, exact for linear fields:
+
+        div u_i = sum_j V_j (u_j - u_i) . (L_i grad_i W_ij).
+
+    The seed's eq. (16) as printed is a gradient-type symmetric form; this one is
+    consistent in the interior and next to walls and the free surface, and uses the same
+    L_i as the pressure gradient, so that div(grad) matches the PPE Laplacian for smooth
+    fields.  ``lmat`` from :func:`kernel_correction`.
+    """
+    dim = x.shape[1]
+    out = np.zeros(n_rows)
+    g = np.zeros(dim)
+    for i in range(n_rows):
         s = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
@@ -180,7 +202,7 @@ def divergence(x, u, n_rows, indptr, indices, h, alpha, vol):
             for a in range(dim):
                 grad_a = 0.0
                 for c in range(dim):
-                    grad_a += lmat[a, c] * g[c]
+                    grad_a += lmat[i, a, c] * g[c]
                 s += (u[j, a] - u[i, a]) * grad_a
         out[i] = s
     return out

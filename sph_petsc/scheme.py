@@ -49,6 +49,7 @@ class SMACScheme:
         self.dt = case.time.dt
         self.n0 = boundary.full_lattice_density(self.dim, self.dx, self.h, self.alpha)
         self.beta = case.physics.free_surface_threshold
+        self.relax = case.physics.density_relaxation
         self.neighbours = NeighbourSearch(self.support)
 
     def body_force(self, t):
@@ -76,9 +77,10 @@ class SMACScheme:
             own_kind = kind[:n]
             fluid = own_kind == op.FLUID
             density = op.number_density(x, n, indptr, indices, h, alpha)
-            surface = boundary.free_surface(own_kind, density, self.n0, self.beta)
-            code = boundary.classify(own_kind, surface, indptr, indices, kind)
-            acc = op.pressure_acceleration(x, parts.p, kind, n, indptr, indices, h, alpha, vol, rho)
+            code = boundary.classify(own_kind, density, self.n0, self.beta, indptr, indices, kind)
+            surface = code == boundary.DIRICHLET
+            lmat = op.kernel_correction(x, n, indptr, indices, h, alpha, vol)
+            acc = op.pressure_acceleration(x, parts.p, kind, lmat, n, indptr, indices, h, alpha, vol, rho)
             if self.nu > 0:
                 acc += op.viscous_acceleration(x, parts.u, kind, n, indptr, indices, h, alpha, vol, self.nu, eta2)
             acc[fluid] += self.body_force(t)
@@ -94,7 +96,9 @@ class SMACScheme:
             decomp.update_ghosts(u_star, row)
         with ph("operators"):
             row = row.astype(np.int64)
-            source = -(rho / dt) * op.divergence(x, u_star, n, indptr, indices, h, alpha, vol)
+            source = -(rho / dt) * op.divergence(x, u_star, lmat, n, indptr, indices, h, alpha, vol)
+            if self.relax > 0:  # Asai et al. (2012): + alpha rho/dt^2 (n0 - n_i)/n0 in lap p'
+                source -= self.relax * rho / dt ** 2 * (1.0 - density / self.n0)
             dirichlet = -parts.p
         with ph("ppe_assembly"):
             a_ptr, a_cols, a_vals, rhs = op.ppe_rows(x, row, dirichlet, source, n, indptr, indices,
@@ -110,7 +114,7 @@ class SMACScheme:
         with ph("halo"):
             decomp.update_ghosts(p_prime)
         with ph("operators"):
-            acc = op.pressure_acceleration(x, p_prime, kind, n, indptr, indices, h, alpha, vol, rho)
+            acc = op.pressure_acceleration(x, p_prime, kind, lmat, n, indptr, indices, h, alpha, vol, rho)
             u_new = u_star[:n]
             u_new[fluid] += dt * acc[fluid]
             parts.drop_ghosts()
@@ -119,7 +123,7 @@ class SMACScheme:
             parts.x = x[:n].copy()
             parts.x[fluid] += dt * u_new[fluid]
             speed2 = float((u_new[fluid] ** 2).sum(axis=1).max()) if fluid.any() else 0.0
-        return parts, StepStats(its, int(surface.sum()), np.sqrt(speed2))
+        return parts, StepStats(its, int((surface & fluid).sum()), np.sqrt(speed2))
 
     def warmup(self, parts):
         """Compile (or load from cache) every Numba kernel on a copy of the real data."""
@@ -127,9 +131,10 @@ class SMACScheme:
         indptr, indices = self.neighbours(parts.x, n, parts.pid)
         args = (n, indptr, indices, self.h, self.alpha)
         op.number_density(parts.x, *args)
-        op.pressure_acceleration(parts.x, parts.p, parts.kind, *args, self.vol, self.rho)
+        lmat = op.kernel_correction(parts.x, *args, self.vol)
+        op.pressure_acceleration(parts.x, parts.p, parts.kind, lmat, *args, self.vol, self.rho)
         op.viscous_acceleration(parts.x, parts.u, parts.kind, *args, self.vol, 1e-6, self.eta2)
-        op.divergence(parts.x, parts.u, *args, self.vol)
+        op.divergence(parts.x, parts.u, lmat, *args, self.vol)
         row = np.full(parts.n_total, -2, dtype=np.int64)
         op.ppe_rows(parts.x, row, parts.p, np.zeros(n), *args, self.vol, self.eta2)
         self.comm.Barrier()
