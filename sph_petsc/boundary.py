@@ -1,13 +1,22 @@
 """Boundary conditions: free-surface detection and the wall particles' place in the PPE.
 
 Free surface
-    A fluid particle is a free-surface particle when its kernel sum (number density,
-    :func:`sph_petsc.operators.number_density`) falls below ``beta`` times the value n_0
-    of a full lattice: the criterion of Koshizuka & Oka (1996, MPS, beta = 0.97 for their
-    weight) with the SPH cubic spline.  With h = 1.2 dx a surface row has n/n_0 = 0.78,
-    a fluid corner at a wall 0.83 and the second row 0.997; the default beta = 0.9 sits
-    between them.  Surface particles get the Dirichlet condition p_{n+1} = 0, i.e.
-    p' = -p_n in the PPE.
+    A fluid particle is a free-surface particle when its support is partly empty by
+    either of two tests on sums over fluid *and* wall neighbours
+    (:func:`sph_petsc.operators.surface_indicators`):
+
+    * kernel sum n_i < beta n_0, n_0 that of a full lattice: the number-density test of
+      Koshizuka & Oka (1996, MPS; beta = 0.97 with their weight).  With h = 1.2 dx a
+      surface row has n/n_0 = 0.78, a fluid corner at a wall 0.83, the second row 0.997;
+      default beta = 0.9.  It finds isolated particles and droplets.
+    * support asymmetry h |sum_j V_j grad W_ij| > gamma, default 0.2: 0.56 for a surface
+      row, 0.46 at a corner beside a wall that rises above the water, 0.03 for the second
+      row, 0 inside.  Unlike the kernel sum it *grows* under compression, so a squeezed
+      particle at the meniscus stays a surface particle; that is what kept the corner at
+      the wall stable.  (The same idea as the normal-vector tests of Lee et al. 2008 and
+      Marrone et al. 2010, in its simplest form.)
+
+    Surface particles get the Dirichlet condition p_{n+1} = 0, i.e. p' = -p_n.
 
 Walls
     Fixed wall particles fill the kernel support outside the fluid (``ceil(2h/dx)``
@@ -40,14 +49,15 @@ def full_lattice_density(dim, dx, h, alpha):
     return float(sum(w(ri, h, alpha) for ri in r))
 
 
-def classify(kind, density, n0, beta, indptr, indices, kind_all):
+def classify(kind, density, asymmetry, n0, beta, gamma, indptr, indices, kind_all):
     """Row code per owned particle: 0 = PPE unknown, DIRICHLET (surface) or EXCLUDED.
 
-    ``density`` is the kernel sum of the owned rows, ``kind_all`` the kind of every local
-    particle (owned and ghost).  Walls without a fluid neighbour are EXCLUDED; every
-    fluid particle with ``density < beta * n0`` is a free-surface particle.
+    ``density`` and ``asymmetry`` are the indicators of the owned rows, ``kind_all`` the
+    kind of every local particle (owned and ghost).  Walls without a fluid neighbour are
+    EXCLUDED; fluid particles failing either surface test are DIRICHLET.
     """
-    code = np.where((kind == FLUID) & (density < beta * n0), DIRICHLET, 0).astype(np.int64)
+    surface = (kind == FLUID) & ((density < beta * n0) | (asymmetry > gamma))
+    code = np.where(surface, DIRICHLET, 0).astype(np.int64)
     walls = np.nonzero(kind == WALL)[0]
     if walls.size:
         is_fluid = (kind_all == FLUID).astype(np.int64)

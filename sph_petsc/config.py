@@ -93,6 +93,7 @@ class Initial:
 class Physics:
     viscosity: bool = True            # laminar viscous term (Morris et al. 1997)
     free_surface_threshold: float = 0.9   # surface if kernel sum < threshold * full-lattice value
+    free_surface_asymmetry: float = 0.2   # ... or if h |sum V grad W| > this
     density_relaxation: float = 0.0   # alpha of the density-invariance term in the PPE (Asai et al. 2012); 0 = off
     cfl: float = 0.25                 # warn when dt > cfl * h / max|u|
 
@@ -167,6 +168,8 @@ class Case:
                 raise ConfigError("initial.mode", f"{self.initial.mode} must be >= 1")
         if not 0 < self.physics.free_surface_threshold < 1:
             raise ConfigError("physics.free_surface_threshold", f"{self.physics.free_surface_threshold} must lie in (0, 1)")
+        if not self.physics.free_surface_asymmetry > 0:
+            raise ConfigError("physics.free_surface_asymmetry", f"{self.physics.free_surface_asymmetry} must be > 0")
         if not 0 <= self.physics.density_relaxation <= 1:
             raise ConfigError("physics.density_relaxation", f"{self.physics.density_relaxation} must lie in [0, 1]")
         if not self.physics.cfl > 0:

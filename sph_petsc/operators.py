@@ -31,25 +31,34 @@ def brookshaw_factor(r, h, alpha, eta2):
 
 
 @njit(cache=True)
-def number_density(x, n_rows, indptr, indices, h, alpha):
-    """Kernel sum n_i = W(0) + sum_j W_ij over fluid and wall neighbours.
+def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol):
+    """Kernel sum n_i = W(0) + sum_j W_ij and support asymmetry s_i = h |sum_j V_j grad_i W_ij|.
 
-    Used for free-surface detection (:func:`sph_petsc.boundary.free_surface`); compared
-    with the value n_0 of a full lattice.
+    Both sum over fluid and wall neighbours; :func:`sph_petsc.boundary.classify` uses them
+    to find the free surface.  In a full lattice s_i = 0; with a half-empty support
+    s_i ~ 0.56 (h = 1.2 dx), growing when the particles are compressed.
     """
-    out = np.empty(n_rows)
     dim = x.shape[1]
+    dens = np.empty(n_rows)
+    asym = np.empty(n_rows)
+    g = np.zeros(dim)
     for i in range(n_rows):
         s = w(0.0, h, alpha)
+        g[:] = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
             r2 = 0.0
             for d in range(dim):
                 t = x[i, d] - x[j, d]
                 r2 += t * t
-            s += w(np.sqrt(r2), h, alpha)
-        out[i] = s
-    return out
+            r = np.sqrt(r2)
+            s += w(r, h, alpha)
+            f = vol * dwdr(r, h, alpha) / r
+            for d in range(dim):
+                g[d] += f * (x[i, d] - x[j, d])
+        dens[i] = s
+        asym[i] = h * np.sqrt((g * g).sum())
+    return dens, asym
 
 
 @njit(cache=True)
@@ -209,6 +218,45 @@ def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol):
 
 
 @njit(cache=True)
+def wall_rhs(x, p, kind, n_rows, indptr, indices, h, alpha, vol, eta2, rho, force):
+    """Right-hand side (per unit volume) of the wall rows of the PPE.
+
+    A wall particle's pressure is the weighted mean of its fluid neighbours' pressure
+    continued by the body force, as in the generalised wall condition of Adami, Hu &
+    Adams (2012), but with the Laplacian pair weights a_wf = V^2 F_wf so that the rows are
+    symmetric with the fluid rows:
+
+        sum_f a_wf (p_w^{n+1} - p_f^{n+1}) = sum_f a_wf rho f . (x_w - x_f),
+
+    i.e. for the unknown p' = p^{n+1} - p^n
+
+        sum_f a_wf (p'_w - p'_f) = sum_f a_wf [rho f . (x_w - x_f) - p_w^n + p_f^n].
+
+    Returns that sum divided by V (``ppe_rows`` multiplies by V) for wall rows, 0 else.
+    """
+    dim = x.shape[1]
+    out = np.zeros(n_rows)
+    for i in range(n_rows):
+        if kind[i] != WALL:
+            continue
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            if kind[j] != FLUID:
+                continue
+            r2 = 0.0
+            fr = 0.0
+            for d in range(dim):
+                t = x[i, d] - x[j, d]
+                r2 += t * t
+                fr += force[d] * t
+            a = vol * brookshaw_factor(np.sqrt(r2), h, alpha, eta2)
+            s += a * (rho * fr - p[i] + p[j])
+        out[i] = s
+    return out
+
+
+@njit(cache=True)
 def laplacian(x, f, n_rows, indptr, indices, h, alpha, vol, eta2):
     """lap f_i = sum_j V_j F_ij (f_j - f_i): the operator whose negative the PPE assembles."""
     dim = x.shape[1]
@@ -227,7 +275,7 @@ def laplacian(x, f, n_rows, indptr, indices, h, alpha, vol, eta2):
 
 
 @njit(cache=True)
-def ppe_rows(x, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, vol, eta2):
+def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, vol, eta2):
     """Local CSR (global column numbers) of A p' = b, A = -V_i lap, symmetric positive definite.
 
     ``row[j]`` is the global PPE unknown number of local particle j, -1 for a Dirichlet
@@ -241,7 +289,9 @@ def ppe_rows(x, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, v
     a_ij = a_ji bit for bit (it depends on |r_ij| and the product V_i V_j only), so A is
     symmetric across ranks; every row with a Dirichlet neighbour is strictly diagonally
     dominant, which makes A positive definite on every component that touches the surface.
-    The diagonal is stored first in each row.
+    The diagonal is stored first in each row.  A wall row couples to fluid particles only
+    (no wall-wall pairs): it is the symmetric, implicit form of a wall pressure
+    extrapolated from the fluid, see :func:`wall_rhs`.
     """
     dim = x.shape[1]
     n_unknown = 0
@@ -255,7 +305,8 @@ def ppe_rows(x, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, v
             continue
         m = 1
         for k in range(indptr[i], indptr[i + 1]):
-            if row[indices[k]] >= 0:
+            j = indices[k]
+            if row[j] >= 0 and not (kind[i] == WALL and kind[j] == WALL):
                 m += 1
         indptr_a[r_i + 1] = indptr_a[r_i] + m
         r_i += 1
@@ -273,7 +324,7 @@ def ppe_rows(x, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, v
         m = 1
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            if row[j] == -2:
+            if row[j] == -2 or (kind[i] == WALL and kind[j] == WALL):
                 continue
             r2 = 0.0
             for d in range(dim):

@@ -50,6 +50,7 @@ class SMACScheme:
         self.n0 = boundary.full_lattice_density(self.dim, self.dx, self.h, self.alpha)
         self.beta = case.physics.free_surface_threshold
         self.relax = case.physics.density_relaxation
+        self.gamma = case.physics.free_surface_asymmetry
         self.neighbours = NeighbourSearch(self.support)
 
     def body_force(self, t):
@@ -76,8 +77,9 @@ class SMACScheme:
         with ph("operators"):
             own_kind = kind[:n]
             fluid = own_kind == op.FLUID
-            density = op.number_density(x, n, indptr, indices, h, alpha)
-            code = boundary.classify(own_kind, density, self.n0, self.beta, indptr, indices, kind)
+            density, asym = op.surface_indicators(x, n, indptr, indices, h, alpha, vol)
+            code = boundary.classify(own_kind, density, asym, self.n0, self.beta, self.gamma,
+                                     indptr, indices, kind)
             surface = code == boundary.DIRICHLET
             lmat = op.kernel_correction(x, n, indptr, indices, h, alpha, vol)
             acc = op.pressure_acceleration(x, parts.p, kind, lmat, n, indptr, indices, h, alpha, vol, rho)
@@ -98,10 +100,13 @@ class SMACScheme:
             row = row.astype(np.int64)
             source = -(rho / dt) * op.divergence(x, u_star, lmat, n, indptr, indices, h, alpha, vol)
             if self.relax > 0:  # Asai et al. (2012): + alpha rho/dt^2 (n0 - n_i)/n0 in lap p'
-                source -= self.relax * rho / dt ** 2 * (1.0 - density / self.n0)
+                source[fluid] -= self.relax * rho / dt ** 2 * (1.0 - density[fluid] / self.n0)
+            walls = ~fluid
+            source[walls] = op.wall_rhs(x, parts.p, kind, n, indptr, indices, h, alpha, vol, eta2, rho,
+                                        self.body_force(t + dt))[walls]
             dirichlet = -parts.p
         with ph("ppe_assembly"):
-            a_ptr, a_cols, a_vals, rhs = op.ppe_rows(x, row, dirichlet, source, n, indptr, indices,
+            a_ptr, a_cols, a_vals, rhs = op.ppe_rows(x, kind, row, dirichlet, source, n, indptr, indices,
                                                      h, alpha, vol, eta2)
             self.ppe.assemble(a_ptr, a_cols, a_vals)
         with ph("ppe_solve"):
@@ -130,11 +135,11 @@ class SMACScheme:
         n = parts.n_owned
         indptr, indices = self.neighbours(parts.x, n, parts.pid)
         args = (n, indptr, indices, self.h, self.alpha)
-        op.number_density(parts.x, *args)
+        op.surface_indicators(parts.x, *args, self.vol)
         lmat = op.kernel_correction(parts.x, *args, self.vol)
         op.pressure_acceleration(parts.x, parts.p, parts.kind, lmat, *args, self.vol, self.rho)
         op.viscous_acceleration(parts.x, parts.u, parts.kind, *args, self.vol, 1e-6, self.eta2)
         op.divergence(parts.x, parts.u, lmat, *args, self.vol)
         row = np.full(parts.n_total, -2, dtype=np.int64)
-        op.ppe_rows(parts.x, row, parts.p, np.zeros(n), *args, self.vol, self.eta2)
+        op.ppe_rows(parts.x, parts.kind, row, parts.p, np.zeros(n), *args, self.vol, self.eta2)
         self.comm.Barrier()
