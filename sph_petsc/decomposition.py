@@ -85,6 +85,8 @@ class SlabDecomposition:
         """Send owned particles that left the slab to their new owner (a partner)."""
         parts.drop_ghosts()
         if self.size == 1:
+            if not np.all(np.isfinite(parts.x)):
+                raise MigrationError("a particle position is not finite: the run has blown up")
             return parts
         dest = self.owner(parts.x[:, 0])
         leaving = dest != self.rank

@@ -32,19 +32,20 @@ def brookshaw_factor(r, h, alpha, eta2):
 
 @njit(cache=True)
 def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol):
-    """Kernel sum n_i = W(0) + sum_j W_ij and support asymmetry s_i = h |sum_j V_j grad_i W_ij|.
+    """Kernel sum n_i = W(0) + sum_j W_ij, concentration gradient grad C_i =
+    sum_j V_j grad_i W_ij, and support asymmetry s_i = h |grad C_i|.
 
-    Both sum over fluid and wall neighbours; :func:`sph_petsc.boundary.classify` uses them
-    to find the free surface.  In a full lattice s_i = 0; with a half-empty support
-    s_i ~ 0.56 (h = 1.2 dx), growing when the particles are compressed.
+    All sum over fluid and wall neighbours; :func:`sph_petsc.boundary.classify` uses n and
+    s to find the free surface, the shifting uses grad C.  In a full lattice s_i = 0;
+    with a half-empty support s_i ~ 0.56 (h = 1.2 dx), growing under compression.
     """
     dim = x.shape[1]
     dens = np.empty(n_rows)
     asym = np.empty(n_rows)
-    g = np.zeros(dim)
+    grad_c = np.zeros((n_rows, dim))
     for i in range(n_rows):
         s = w(0.0, h, alpha)
-        g[:] = 0.0
+        g = grad_c[i]
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
             r2 = 0.0
@@ -58,7 +59,7 @@ def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol):
                 g[d] += f * (x[i, d] - x[j, d])
         dens[i] = s
         asym[i] = h * np.sqrt((g * g).sum())
-    return dens, asym
+    return dens, asym, grad_c
 
 
 @njit(cache=True)
@@ -254,6 +255,77 @@ def wall_rhs(x, p, kind, n_rows, indptr, indices, h, alpha, vol, eta2, rho, forc
             s += a * (rho * fr - p[i] + p[j])
         out[i] = s
     return out
+
+
+@njit(cache=True)
+def wall_contact(x, u, kind, n_rows, indptr, indices, r_contact):
+    """Remove the velocity of fluid particles toward wall particles closer than r_contact.
+
+    For each fluid-wall pair with r_ij < r_contact and (u_i . n) < 0, n = r_ij / r, the
+    normal component is cancelled: u_i -= (u_i . n) n.  It is the collision model of MPS
+    codes (e.g. Lee et al. 2011) used as a guard: a free-surface particle has p = 0 and
+    cannot build the pressure that keeps other fluid away from a wall, so at the meniscus
+    nothing else stops it.  At rest fluid-wall distances are >= dx, and r_contact (default
+    0.9 dx) never acts there.  Modifies ``u`` in place; returns the number of contacts.
+    """
+    dim = x.shape[1]
+    hits = 0
+    rc2 = r_contact * r_contact
+    for i in range(n_rows):
+        if kind[i] != FLUID:
+            continue
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            if kind[j] != WALL:
+                continue
+            r2 = 0.0
+            for d in range(dim):
+                t = x[i, d] - x[j, d]
+                r2 += t * t
+            if r2 >= rc2:
+                continue
+            r = np.sqrt(r2)
+            un = 0.0
+            for d in range(dim):
+                un += u[i, d] * (x[i, d] - x[j, d]) / r
+            if un < 0.0:
+                for d in range(dim):
+                    u[i, d] -= un * (x[i, d] - x[j, d]) / r
+                hits += 1
+    return hits
+
+
+@njit(cache=True)
+def shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
+    """Particle shifting displacement (Lind, Xu, Stansby & Rogers 2012):
+
+        dr_i = -D grad C_i,   D = A h |u_i| dt,
+
+    which moves particles down the gradient of the particle concentration C and so keeps
+    the distribution regular (the divergence-free projection alone lets it cluster).  On
+    free-surface particles only the tangential part is kept, dr -= (dr . n) n with
+    n = -grad C / |grad C|, so the surface does not diffuse.  Fluid rows only.
+    """
+    dim = grad_c.shape[1]
+    dr = np.zeros((n_rows, dim))
+    for i in range(n_rows):
+        if kind[i] != FLUID:
+            continue
+        speed = 0.0
+        g2 = 0.0
+        for d in range(dim):
+            speed += u[i, d] * u[i, d]
+            g2 += grad_c[i, d] * grad_c[i, d]
+        diff = coeff * h * np.sqrt(speed) * dt
+        for d in range(dim):
+            dr[i, d] = -diff * grad_c[i, d]
+        if surface[i] and g2 > 0.0:
+            dn = 0.0
+            for d in range(dim):
+                dn += dr[i, d] * grad_c[i, d]
+            for d in range(dim):
+                dr[i, d] -= dn * grad_c[i, d] / g2
+    return dr
 
 
 @njit(cache=True)

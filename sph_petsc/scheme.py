@@ -51,6 +51,8 @@ class SMACScheme:
         self.beta = case.physics.free_surface_threshold
         self.relax = case.physics.density_relaxation
         self.gamma = case.physics.free_surface_asymmetry
+        self.r_contact = case.physics.wall_contact * self.dx
+        self.shift = case.physics.shifting
         self.neighbours = NeighbourSearch(self.support)
 
     def body_force(self, t):
@@ -77,7 +79,7 @@ class SMACScheme:
         with ph("operators"):
             own_kind = kind[:n]
             fluid = own_kind == op.FLUID
-            density, asym = op.surface_indicators(x, n, indptr, indices, h, alpha, vol)
+            density, asym, grad_c = op.surface_indicators(x, n, indptr, indices, h, alpha, vol)
             code = boundary.classify(own_kind, density, asym, self.n0, self.beta, self.gamma,
                                      indptr, indices, kind)
             surface = code == boundary.DIRICHLET
@@ -122,11 +124,15 @@ class SMACScheme:
             acc = op.pressure_acceleration(x, p_prime, kind, lmat, n, indptr, indices, h, alpha, vol, rho)
             u_new = u_star[:n]
             u_new[fluid] += dt * acc[fluid]
+            if self.r_contact > 0:
+                op.wall_contact(x, u_new, kind, n, indptr, indices, self.r_contact)
             parts.drop_ghosts()
             parts.u = u_new
             parts.p = parts.p + own
             parts.x = x[:n].copy()
             parts.x[fluid] += dt * u_new[fluid]
+            if self.shift > 0:
+                parts.x += op.shifting(grad_c, u_new, own_kind, surface, n, h, dt, self.shift)
             speed2 = float((u_new[fluid] ** 2).sum(axis=1).max()) if fluid.any() else 0.0
         return parts, StepStats(its, int((surface & fluid).sum()), np.sqrt(speed2))
 
@@ -135,11 +141,13 @@ class SMACScheme:
         n = parts.n_owned
         indptr, indices = self.neighbours(parts.x, n, parts.pid)
         args = (n, indptr, indices, self.h, self.alpha)
-        op.surface_indicators(parts.x, *args, self.vol)
+        _, _, grad_c = op.surface_indicators(parts.x, *args, self.vol)
+        op.shifting(grad_c, parts.u, parts.kind, np.zeros(n, dtype=np.bool_), n, self.h, self.dt, 1.0)
         lmat = op.kernel_correction(parts.x, *args, self.vol)
         op.pressure_acceleration(parts.x, parts.p, parts.kind, lmat, *args, self.vol, self.rho)
         op.viscous_acceleration(parts.x, parts.u, parts.kind, *args, self.vol, 1e-6, self.eta2)
         op.divergence(parts.x, parts.u, lmat, *args, self.vol)
+        op.wall_contact(parts.x, parts.u.copy(), parts.kind, n, indptr, indices, 0.0)
         row = np.full(parts.n_total, -2, dtype=np.int64)
         op.ppe_rows(parts.x, parts.kind, row, parts.p, np.zeros(n), *args, self.vol, self.eta2)
         self.comm.Barrier()

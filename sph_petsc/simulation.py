@@ -61,6 +61,21 @@ class Simulation:
         self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options)
         self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
         self.elevation = WallElevation(case)
+        # the tank's inner box; open at the top, where 10 tank heights count as leaving it
+        size = np.array(case.tank.size, dtype=float)
+        self.box_lo = np.zeros(case.dim)
+        self.box_hi = size.copy()
+        self.box_hi[-1] = 10 * size[-1]
+        self.speed_limit = 20.0 * math.sqrt(max(case.fluid.gravity, 1e-12) * size[-1])
+
+    def _check(self, local_speed):
+        """Global max speed and whether any fluid particle is outside the tank (collective)."""
+        n = self.parts.n_owned
+        x = self.parts.x[:n][self.parts.kind[:n] == FLUID]
+        out = bool(np.any(~np.isfinite(x)) or np.any(x < self.box_lo) or np.any(x > self.box_hi))
+        v = np.array([local_speed if math.isfinite(local_speed) else np.inf, float(out)])
+        self.comm.Allreduce(MPI.IN_PLACE, v, op=MPI.MAX)
+        return v[0], bool(v[1])
 
     def _global_fluid(self):
         return self.comm.allreduce(int((self.parts.kind[:self.parts.n_owned] == FLUID).sum()), op=MPI.SUM)
@@ -99,9 +114,13 @@ class Simulation:
                 step += 1
                 t = step * dt
                 its_all.append(stats.iterations)
-                speed = comm.allreduce(stats.max_speed, op=MPI.MAX)
-                if not math.isfinite(speed):
-                    raise BlowUpError(f"non-finite velocity at step {step} (t = {t:.4f} s)")
+                speed, escaped = self._check(stats.max_speed)
+                if not math.isfinite(speed) or escaped:
+                    raise BlowUpError(f"{'a fluid particle left the tank' if escaped else 'non-finite velocity'} "
+                                      f"at step {step} (t = {t:.4f} s, max speed {speed:.3g} m/s)")
+                if speed > self.speed_limit:
+                    raise BlowUpError(f"max speed {speed:.3g} m/s exceeds {self.speed_limit:.3g} m/s "
+                                      f"(20 sqrt(g H)) at step {step} (t = {t:.4f} s): the run has blown up")
                 max_speed = max(max_speed, speed)
                 if not cfl_warned and speed > 0 and dt > case.physics.cfl * h / speed:
                     log.warning("CFL: dt = %.3g s exceeds %.2f h/|u|max = %.3g s at t = %.3f s",
