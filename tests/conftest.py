@@ -1,0 +1,54 @@
+"""Test set-up: PETSc initialised once (without command-line options), helpers for MPI.
+
+Tests pass at any rank count; run serially and as `mpirun -n 2 python -m mpi4py -m pytest`.
+Assertions on distributed data are made collectively (reduce first, then assert on all
+ranks).  Tests that start their own `mpirun` are marked `serial_only`.
+"""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from sph_petsc.cli import _ensure_petsc4py  # noqa: E402
+
+_ensure_petsc4py()
+import petsc4py  # noqa: E402
+
+petsc4py.init([])
+from mpi4py import MPI  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CASES = os.path.join(ROOT, "cases")
+
+
+@pytest.fixture
+def comm():
+    return MPI.COMM_WORLD
+
+
+@pytest.fixture
+def shared_tmp(tmp_path, comm):
+    """A temporary directory that every rank agrees on (rank 0's)."""
+    return comm.bcast(str(tmp_path), root=0)
+
+
+def pytest_collection_modifyitems(config, items):
+    if MPI.COMM_WORLD.Get_size() > 1:
+        skip = pytest.mark.skip(reason="starts its own mpirun; runs in the serial pass")
+        for item in items:
+            if "serial_only" in item.keywords:
+                item.add_marker(skip)
+
+
+def run_cli(args, ranks=1, timeout=600):
+    """Run `python -m sph_petsc ARGS` under mpirun with N ranks; return CompletedProcess."""
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1")
+    for k in [k for k in env if k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_ess", "OMPI_MCA_orte"))]:
+        env.pop(k)  # never inherit an enclosing mpirun
+    cmd = ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, "-m", "sph_petsc"] + list(args)
+    return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)

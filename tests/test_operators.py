@@ -1,0 +1,135 @@
+"""SPH operators against exact results on lattices: divergence, gradient, Laplacian, PPE."""
+
+import numpy as np
+import pytest
+
+from sph_petsc import operators as op
+from sph_petsc.kernels import normalisation
+from sph_petsc.neighbors import neighbour_lists
+
+DX, H = 0.01, 0.012
+
+
+def block(dim, n=12, jitter=0.0, seed=0):
+    """A lattice block [0, n dx]^D (free surface all round), optionally jittered."""
+    ax = (np.arange(n) + 0.5) * DX
+    x = np.stack(np.meshgrid(*([ax] * dim), indexing="ij"), -1).reshape(-1, dim)
+    if jitter:
+        x = x + np.random.default_rng(seed).uniform(-jitter, jitter, x.shape) * DX
+    return x
+
+
+def build(x):
+    dim = x.shape[1]
+    n = len(x)
+    pid = np.arange(n)
+    ip, ind = neighbour_lists(x, n, 2 * H, pid)
+    return n, ip, ind, normalisation(dim, H), DX ** dim
+
+
+def interior(x, n=12, margin=2.5):
+    return np.all((x > margin * DX) & (x < (n - margin) * DX), axis=1)
+
+
+def test_neighbour_lists_match_brute_force():
+    x = block(2, 9, jitter=0.3)
+    n, ip, ind, _, _ = build(x)
+    d = np.sqrt(((x[:, None] - x[None]) ** 2).sum(-1))
+    for i in range(n):
+        expect = set(np.nonzero((d[i] < 2 * H) & (np.arange(n) != i))[0])
+        assert set(ind[ip[i]:ip[i + 1]]) == expect
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("jitter", [0.0, 0.2])
+def test_divergence_of_linear_field_is_exact(dim, jitter):
+    """Corrected divergence: exact for u = G x + c everywhere (interior and boundary rows)."""
+    n_side = 12 if dim == 2 else 8
+    x = block(dim, n_side, jitter)
+    n, ip, ind, alpha, vol = build(x)
+    g = np.random.default_rng(1).normal(size=(dim, dim))
+    u = x @ g.T + 0.3
+    lmat = op.kernel_correction(x, n, ip, ind, H, alpha, vol)
+    div = op.divergence(x, u, lmat, n, ip, ind, H, alpha, vol)
+    assert np.allclose(div, np.trace(g), atol=1e-9 * abs(np.trace(g)) + 1e-9)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_pressure_gradient_of_linear_field_is_exact(dim):
+    n_side = 12 if dim == 2 else 8
+    x = block(dim, n_side, jitter=0.2)
+    n, ip, ind, alpha, vol = build(x)
+    grad = np.arange(1.0, dim + 1.0) * 1000.0
+    p = x @ grad + 50.0
+    kind = np.zeros(n, dtype=np.int8)
+    lmat = op.kernel_correction(x, n, ip, ind, H, alpha, vol)
+    acc = op.pressure_acceleration(x, p, kind, lmat, n, ip, ind, H, alpha, vol, 1000.0)
+    assert np.allclose(acc, -grad / 1000.0, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_laplacian_of_quadratic_interior(dim):
+    """Brookshaw/Cleary pair Laplacian (seed eq. 15) of |x|^2 is 2D within 3 % inside a lattice.
+
+    Measured: 1.9 % low in 2D, 2.7 % low in 3D (h = 1.2 dx; the lattice second moment and
+    the eta^2 = 0.01 h^2 guard); the error is a constant factor, so it only rescales p'.
+    """
+    n_side = 14 if dim == 2 else 10
+    x = block(dim, n_side)
+    n, ip, ind, alpha, vol = build(x)
+    f = (x ** 2).sum(1)
+    lap = op.laplacian(x, f, n, ip, ind, H, alpha, vol, 0.01 * H * H)
+    inner = interior(x, n_side)
+    assert np.all(np.abs(lap[inner] / (2 * dim) - 1) < 0.03)
+
+
+def test_projection_does_not_amplify_divergence_at_free_surface():
+    """The regression behind the choice of the corrected gradient: projecting a smooth field
+    in a free-surface block reduces its divergence in every region, the surface rows too."""
+    from sph_petsc.ppe import PPESolver
+
+    x = block(2, 16)
+    n, ip, ind, alpha, vol = build(x)
+    dens, asym, _ = op.surface_indicators(x, n, ip, ind, H, alpha, vol)
+    from sph_petsc import boundary
+
+    kind = np.zeros(n, dtype=np.int8)
+    n0 = boundary.full_lattice_density(2, DX, H, alpha)
+    code = boundary.classify(kind, dens, asym, n0, 0.9, 0.2, ip, ind, kind)
+    unknown = code == 0
+    row = np.where(unknown, np.cumsum(unknown) - 1, code).astype(np.int64)
+    u = np.stack([np.sin(np.pi * x[:, 0] / 0.16), np.sin(np.pi * x[:, 1] / 0.2)], 1) * 0.01
+    lmat = op.kernel_correction(x, n, ip, ind, H, alpha, vol)
+    div0 = op.divergence(x, u, lmat, n, ip, ind, H, alpha, vol)
+    rho, dt = 1000.0, 1e-3
+    a, c, v, rhs = op.ppe_rows(x, kind, row, np.zeros(n), -(rho / dt) * div0, n, ip, ind, H, alpha, vol, 0.01 * H * H)
+    from mpi4py import MPI
+    solver = PPESolver(MPI.COMM_SELF, rtol=1e-10)
+    solver.assemble(a, c, v)
+    sol, _ = solver.solve(rhs)
+    pp = np.zeros(n)
+    pp[unknown] = sol
+    u1 = u + dt * op.pressure_acceleration(x, pp, kind, lmat, n, ip, ind, H, alpha, vol, rho)
+    div1 = op.divergence(x, u1, lmat, n, ip, ind, H, alpha, vol)
+    near_surface = unknown & ~interior(x, 16, margin=3)
+    assert np.abs(div1[near_surface]).mean() < np.abs(div0[near_surface]).mean()
+    assert np.abs(div1[unknown & interior(x, 16, 4)]).mean() < 0.1 * np.abs(div0[unknown & interior(x, 16, 4)]).mean()
+    solver.destroy()
+
+
+def test_ppe_matrix_symmetric_positive_diagonal():
+    x = block(2, 10, jitter=0.2)
+    n, ip, ind, alpha, vol = build(x)
+    kind = np.zeros(n, dtype=np.int8)
+    kind[x[:, 1] < 2 * DX] = op.WALL
+    row = np.arange(n)
+    row[x[:, 1] > 8 * DX] = -1
+    unk = row >= 0
+    row[unk] = np.arange(unk.sum())
+    a, c, v, rhs = op.ppe_rows(x, kind, row, np.ones(n), np.zeros(n), n, ip, ind, H, alpha, vol, 0.01 * H * H)
+    m = len(a) - 1
+    dense = np.zeros((m, m))
+    for i in range(m):
+        dense[i, c[a[i]:a[i + 1]]] += v[a[i]:a[i + 1]]
+    assert np.allclose(dense, dense.T, rtol=0, atol=1e-15 * np.abs(dense).max())
+    assert np.all(np.linalg.eigvalsh(dense) > 0)

@@ -1,0 +1,142 @@
+"""Slab decomposition: migration conserves particles, halos are complete, empty slabs work,
+results do not depend on the rank count, and the CLI run writes what it promises."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from conftest import CASES, run_cli
+from sph_petsc.decomposition import SlabDecomposition
+from sph_petsc.output import read_snapshot
+from sph_petsc.particles import Particles
+
+SUPPORT = 0.024
+
+
+def random_particles(comm, n_global, seed, lo=0.0, hi=1.0):
+    """Each rank gets its slice of one global random set (ids 0..n_global-1)."""
+    rng = np.random.default_rng(seed)
+    x = np.column_stack([rng.uniform(lo, hi, n_global), rng.uniform(0, 0.3, n_global)])
+    r, p = comm.Get_rank(), comm.Get_size()
+    sl = slice(r * n_global // p, (r + 1) * n_global // p)
+    pid = np.arange(n_global)[sl]
+    return Particles(x[sl], np.zeros_like(x[sl]), np.zeros(len(pid)), np.zeros(len(pid), np.int8), pid), x
+
+
+def gather_ids(comm, parts):
+    ids = comm.allgather(parts.pid[:parts.n_owned])
+    return np.sort(np.concatenate(ids))
+
+
+def test_migration_conserves_particles_over_many_steps(comm):
+    n = 3000
+    parts, _ = random_particles(comm, n, seed=3)
+    dec = SlabDecomposition(comm, 2, SUPPORT, 0.0, 1.0)
+    parts = dec.maybe_rebalance(parts, 0.0025, force=True)
+    rng = np.random.default_rng(100 + comm.Get_rank())
+    drift = 0.004  # per step, well under the support: a strong flow to the right
+    for step in range(200):
+        parts.x[:, 0] += drift + rng.uniform(-0.01, 0.01, parts.n_owned)
+        parts = dec.migrate(parts)
+        parts = dec.maybe_rebalance(parts, 0.0025)
+        lo, hi = dec.slab
+        ok = bool(np.all((parts.x[:, 0] >= lo) & (parts.x[:, 0] < hi)))
+        assert comm.allreduce(ok, op=MPI.LAND)
+    assert np.array_equal(gather_ids(comm, parts), np.arange(n))
+    if comm.Get_size() > 1:
+        assert dec.n_rebalance >= 2  # the water moved: the slabs followed it
+
+
+def test_halo_is_complete_and_updates(comm):
+    n = 2000
+    parts, x_all = random_particles(comm, n, seed=5)
+    dec = SlabDecomposition(comm, 2, SUPPORT, 0.0, 1.0)
+    parts = dec.maybe_rebalance(parts, 0.0025, force=True)
+    dec.exchange_halo(parts)
+    lo, hi = dec.slab
+    expect = np.nonzero(((x_all[:, 0] > lo - SUPPORT) & (x_all[:, 0] < lo)) |
+                        ((x_all[:, 0] >= hi) & (x_all[:, 0] < hi + SUPPORT)))[0]
+    ghosts = parts.pid[parts.n_owned:]
+    assert np.array_equal(np.sort(ghosts), expect)
+    field = parts.pid.astype(float) * 2.0
+    field[parts.n_owned:] = -1.0
+    dec.update_ghosts(field)
+    assert np.array_equal(field[parts.n_owned:], ghosts * 2.0)
+
+
+def test_empty_slab(comm):
+    """All particles on one side: the other slabs are empty, and everything still works."""
+    n = 500
+    parts, _ = random_particles(comm, n, seed=7, lo=0.0, hi=0.1)
+    size = comm.Get_size()
+    dec = SlabDecomposition(comm, 2, SUPPORT, 0.0, 1.0, imbalance_tol=1e9)  # never rebalance
+    bounds = np.concatenate(([-np.inf], np.linspace(0.5, 0.9, size - 1), [np.inf])) if size > 1 else [-np.inf, np.inf]
+    dec._set_bounds(bounds)
+    parts = dec.migrate(Particles.concatenate([parts], 2)) if size == 1 else dec.maybe_rebalance(parts, 0.0025, force=True)
+    dec.imbalance_tol = 1e9
+    dec._set_bounds(bounds)
+    dest = dec.owner(parts.x[:, 0])
+    for step in range(5):
+        parts.x[:, 0] += 0.001
+        parts = dec.migrate(parts) if size == 1 else _move_all(dec, parts)
+        dec.exchange_halo(parts)
+    assert np.array_equal(gather_ids(comm, parts), np.arange(n))
+    if size > 1:
+        assert comm.allreduce(parts.n_owned == 0, op=MPI.LOR)  # some rank is empty
+
+
+def _move_all(dec, parts):
+    """Global redistribution to the (fixed) bounds, through the rebalance path's Alltoallv."""
+    return dec.migrate(parts)
+
+
+@pytest.mark.serial_only
+def test_rank_independence(tmp_path):
+    """100 steps of the slosh case, rtol 1e-12: 1 and 2 ranks agree per particle id."""
+    out = {}
+    for ranks in (1, 2):
+        o = tmp_path / f"r{ranks}"
+        r = run_cli([os.path.join(CASES, "slosh.yaml"), "--out", str(o), "--quiet",
+                     "--set", "time.t_end=0.1", "--set", "time.output_interval=0.1",
+                     "--set", "solver.rtol=1e-12"], ranks=ranks, timeout=600)
+        assert r.returncode == 0, r.stderr
+        out[ranks] = read_snapshot(str(o / "snapshots" / "snap_00001.h5"))
+    a, b = out[1], out[2]
+    assert np.array_equal(a["gid"], b["gid"]) and a["step"] == b["step"] == 100
+    dx, rho_g_h = 0.01, 1000 * 9.81 * 0.3
+    assert np.abs(a["position"] - b["position"]).max() <= 1e-6 * dx
+    assert np.abs(a["pressure"] - b["pressure"]).max() <= 1e-6 * rho_g_h
+
+
+@pytest.mark.serial_only
+def test_cli_run_outputs_and_log_view(tmp_path):
+    o = tmp_path / "run"
+    r = run_cli([os.path.join(CASES, "slosh.yaml"), "--out", str(o), "--set", "time.t_end=0.05",
+                 "--set", "time.output_interval=0.025", "-log_view", "-ksp_type", "cg"], ranks=2, timeout=300)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((o / "summary.json").read_text())
+    for key in ("case", "ranks", "dim", "n_fluid", "n_wall", "steps", "t_end", "wall_seconds", "total_seconds",
+                "seconds_per_step", "ppe_iterations_mean", "ppe_iterations_max", "max_speed", "n_fluid_final",
+                "max_wall_elevation_left", "max_wall_elevation_right"):
+        assert key in s, key
+    assert s["ranks"] == 2 and s["steps"] == 50 and s["n_fluid_final"] == s["n_fluid"] == 2400
+    assert s["n_wall"] == 762
+    assert sorted(os.listdir(o / "snapshots")) == ["snap_00000.h5", "snap_00001.h5", "snap_00002.h5"]
+    d = read_snapshot(str(o / "snapshots" / "snap_00002.h5"))
+    assert len(d["gid"]) == 3162 and np.array_equal(d["gid"], np.arange(3162))
+    assert (o / "wall_elevation.csv").read_text().startswith("time,left,right")
+    for stage in ("SPH neighbours", "SPH halo exchange", "SPH operators", "PPE assembly", "PPE solve", "Output"):
+        assert stage in r.stdout, stage
+
+
+@pytest.mark.serial_only
+def test_ksp_failure_stops_all_ranks(tmp_path):
+    r = run_cli([os.path.join(CASES, "slosh.yaml"), "--out", str(tmp_path / "f"), "--set", "time.t_end=0.01",
+                 "-ksp_max_it", "1", "-ksp_rtol", "1e-14", "-pc_type", "jacobi"], ranks=2, timeout=120)
+    assert r.returncode == 3, r.stderr
+    assert "DIVERGED_MAX_IT" in r.stderr
+    s = json.loads((tmp_path / "f" / "summary.json").read_text())
+    assert s["status"].startswith("failed")
