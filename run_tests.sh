@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Install whatever is missing, then run the test suite serially and again on 2 MPI ranks.
+#   ./run_tests.sh            (extra arguments go to pytest, e.g. -k hydrostatic)
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+source "$ROOT/tools/ensure_env.sh"
+cd "$ROOT"
+echo "== serial =="
+"$PYTHON" -m pytest -q -p no:cacheprovider "$@" tests
+echo "== mpirun -n 2 =="
+# python -m mpi4py aborts every rank on an uncaught exception instead of hanging
+mpirun -n 2 --bind-to none --quiet "$PYTHON" -m mpi4py -m pytest -q -p no:cacheprovider "$@" tests
