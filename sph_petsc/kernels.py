@@ -25,7 +25,7 @@ def normalisation(dim, h):
     raise ValueError(f"cubic spline defined for dim 2 or 3, not {dim}")
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
 def w(r, h, alpha):
     """Kernel value W(r) for distance ``r``; ``alpha`` = C/h^D from :func:`normalisation`."""
     z = r / h
@@ -37,7 +37,7 @@ def w(r, h, alpha):
     return 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
 def dwdr(r, h, alpha):
     """Radial derivative dW/dr (<= 0).  The gradient is grad_i W_ij = dW/dr * r_ij / |r_ij|."""
     z = r / h

@@ -20,7 +20,7 @@ FLUID = 0
 WALL = 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
 def brookshaw_factor(r, h, alpha, eta2):
     """F_ij = -2 r dW/dr / (r^2 + eta^2) >= 0, the pair weight of the Laplacian.
 
@@ -30,7 +30,7 @@ def brookshaw_factor(r, h, alpha, eta2):
     return -2.0 * r * dwdr(r, h, alpha) / (r * r + eta2)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol):
     """Kernel sum n_i = W(0) + sum_j W_ij, concentration gradient grad C_i =
     sum_j V_j grad_i W_ij, and support asymmetry s_i = h |grad C_i|.
@@ -62,7 +62,7 @@ def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol):
     return dens, asym, grad_c
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, h, alpha, vol, rho):
     """-(1/rho) grad p_i by the kernel-corrected difference form (Bonet & Lok 1999):
 
@@ -82,6 +82,7 @@ def pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, h, alpha, v
     for i in range(n_rows):
         if kind[i] != FLUID:
             continue
+        g[:] = 0.0   # sum_j V_j (p_j - p_i) grad_i W_ij, then L_i times it once
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
             r2 = 0.0
@@ -89,18 +90,18 @@ def pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, h, alpha, v
                 t = x[i, d] - x[j, d]
                 r2 += t * t
             r = np.sqrt(r2)
-            f = -vol * (p[j] - p[i]) / rho * dwdr(r, h, alpha) / r
+            f = vol * (p[j] - p[i]) * dwdr(r, h, alpha) / r
             for d in range(dim):
-                g[d] = f * (x[i, d] - x[j, d])
-            for a in range(dim):
-                acc = 0.0
-                for c in range(dim):
-                    acc += lmat[i, a, c] * g[c]
-                out[i, a] += acc
+                g[d] += f * (x[i, d] - x[j, d])
+        for a in range(dim):
+            acc = 0.0
+            for c in range(dim):
+                acc += lmat[i, a, c] * g[c]
+            out[i, a] = -acc / rho
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def viscous_acceleration(x, u, kind, n_rows, indptr, indices, h, alpha, vol, nu, eta2):
     """nu lap u_i by the laminar form of Morris, Fox & Zhu (1997):
 
@@ -126,7 +127,7 @@ def viscous_acceleration(x, u, kind, n_rows, indptr, indices, h, alpha, vol, nu,
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
 def _inverse_or_identity(b, out):
     """out = b^-1 for a 2x2 or 3x3 matrix, or the identity when |det b| < 1e-3."""
     dim = b.shape[0]
@@ -155,7 +156,7 @@ def _inverse_or_identity(b, out):
                 out[a, c] = (b[a1, c1] * b[a2, c2] - b[a1, c2] * b[a2, c1]) / det
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def kernel_correction(x, n_rows, indptr, indices, h, alpha, vol):
     """L_i = B_i^-1,  B_i = sum_j V_j grad_i W_ij (x) (x_j - x_i)  (Bonet & Lok 1999).
 
@@ -183,7 +184,7 @@ def kernel_correction(x, n_rows, indptr, indices, h, alpha, vol):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol):
     """Kernel-corrected divergence, exact for linear fields:
 
@@ -196,9 +197,9 @@ def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol):
     """
     dim = x.shape[1]
     out = np.zeros(n_rows)
-    g = np.zeros(dim)
+    m = np.zeros((dim, dim))
     for i in range(n_rows):
-        s = 0.0
+        m[:] = 0.0   # M_ac = sum_j V_j (u_j - u_i)_a (grad_i W_ij)_c;  div = sum_ac L_ac M_ac
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
             r2 = 0.0
@@ -207,18 +208,19 @@ def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol):
                 r2 += t * t
             r = np.sqrt(r2)
             f = vol * dwdr(r, h, alpha) / r
-            for d in range(dim):
-                g[d] = f * (x[i, d] - x[j, d])
             for a in range(dim):
-                grad_a = 0.0
+                du = u[j, a] - u[i, a]
                 for c in range(dim):
-                    grad_a += lmat[i, a, c] * g[c]
-                s += (u[j, a] - u[i, a]) * grad_a
+                    m[a, c] += du * f * (x[i, c] - x[j, c])
+        s = 0.0
+        for a in range(dim):
+            for c in range(dim):
+                s += lmat[i, a, c] * m[a, c]
         out[i] = s
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def wall_rhs(x, p, kind, n_rows, indptr, indices, h, alpha, vol, eta2, rho, force):
     """Right-hand side (per unit volume) of the wall rows of the PPE.
 
@@ -257,7 +259,7 @@ def wall_rhs(x, p, kind, n_rows, indptr, indices, h, alpha, vol, eta2, rho, forc
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def wall_contact(x, u, kind, n_rows, indptr, indices, r_contact):
     """Remove the velocity of fluid particles toward wall particles closer than r_contact.
 
@@ -295,7 +297,7 @@ def wall_contact(x, u, kind, n_rows, indptr, indices, r_contact):
     return hits
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
     """Particle shifting displacement (Lind, Xu, Stansby & Rogers 2012):
 
@@ -328,7 +330,7 @@ def shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
     return dr
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def laplacian(x, f, n_rows, indptr, indices, h, alpha, vol, eta2):
     """lap f_i = sum_j V_j F_ij (f_j - f_i): the operator whose negative the PPE assembles."""
     dim = x.shape[1]
@@ -346,7 +348,7 @@ def laplacian(x, f, n_rows, indptr, indices, h, alpha, vol, eta2):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, vol, eta2):
     """Local CSR (global column numbers) of A p' = b, A = -V_i lap, symmetric positive definite.
 
