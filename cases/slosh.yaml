@@ -25,6 +25,10 @@ motion:
   axis: x
   amplitude: 0.0033
   period: 1.1363
+physics:
+  # Particle shifting (Lind et al. 2012) with its anti-clustering term: the run needs it
+  # (without it the meniscus at a wall fails after 2.3 s; with A = 6 after 4.4 s, see README).
+  shifting: 6.0
 solver:
   rtol: 1.0e-8
   max_it: 500

@@ -31,21 +31,26 @@ def brookshaw_factor(r, h, alpha, eta2):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol):
+def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol, w_dx):
     """Kernel sum n_i = W(0) + sum_j W_ij, concentration gradient grad C_i =
     sum_j V_j grad_i W_ij, and support asymmetry s_i = h |grad C_i|.
 
     All sum over fluid and wall neighbours; :func:`sph_petsc.boundary.classify` uses n and
-    s to find the free surface, the shifting uses grad C.  In a full lattice s_i = 0;
-    with a half-empty support s_i ~ 0.56 (h = 1.2 dx), growing under compression.
+    s to find the free surface.  In a full lattice s_i = 0; with a half-empty support
+    s_i ~ 0.56 (h = 1.2 dx), growing under compression.  The returned grad C, for the
+    shifting, carries the anti-clustering factor of Lind et al. (2012, eq. 22),
+    1 + 0.2 (W_ij / W(dx))^4 (``w_dx`` = W(dx)), which separates particle pairs that come
+    much closer than dx.
     """
     dim = x.shape[1]
     dens = np.empty(n_rows)
     asym = np.empty(n_rows)
     grad_c = np.zeros((n_rows, dim))
+    gs = np.zeros(dim)
     for i in range(n_rows):
         s = w(0.0, h, alpha)
         g = grad_c[i]
+        gs[:] = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
             r2 = 0.0
@@ -53,12 +58,17 @@ def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol):
                 t = x[i, d] - x[j, d]
                 r2 += t * t
             r = np.sqrt(r2)
-            s += w(r, h, alpha)
+            wij = w(r, h, alpha)
+            s += wij
             f = vol * dwdr(r, h, alpha) / r
+            q = wij / w_dx
+            fc = f * (1.0 + 0.2 * q * q * q * q)
             for d in range(dim):
-                g[d] += f * (x[i, d] - x[j, d])
+                t = x[i, d] - x[j, d]
+                gs[d] += f * t
+                g[d] += fc * t
         dens[i] = s
-        asym[i] = h * np.sqrt((g * g).sum())
+        asym[i] = h * np.sqrt((gs * gs).sum())
     return dens, asym, grad_c
 
 
@@ -234,6 +244,10 @@ def wall_rhs(x, p, kind, n_rows, indptr, indices, h, alpha, vol, eta2, rho, forc
     i.e. for the unknown p' = p^{n+1} - p^n
 
         sum_f a_wf (p'_w - p'_f) = sum_f a_wf [rho f . (x_w - x_f) - p_w^n + p_f^n].
+
+    Not clipped at zero: a wall above the water line takes the (negative) hydrostatic
+    continuation.  Clipping it (after the solve, or pair by pair with p^n) was tried: the
+    corrected gradient needs the linear continuation, and still water went unstable.
 
     Returns that sum divided by V (``ppe_rows`` multiplies by V) for wall rows, 0 else.
     """

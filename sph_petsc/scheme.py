@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from . import boundary, operators as op
-from .kernels import SUPPORT, normalisation
+from .kernels import SUPPORT, normalisation, w
 from .neighbors import NeighbourSearch
 
 
@@ -53,6 +53,7 @@ class SMACScheme:
         self.gamma = case.physics.free_surface_asymmetry
         self.r_contact = case.physics.wall_contact * self.dx
         self.shift = case.physics.shifting
+        self.w_dx = w(self.dx, self.h, self.alpha)
         self.neighbours = NeighbourSearch(self.support)
 
     def body_force(self, t):
@@ -79,7 +80,7 @@ class SMACScheme:
         with ph("operators"):
             own_kind = kind[:n]
             fluid = own_kind == op.FLUID
-            density, asym, grad_c = op.surface_indicators(x, n, indptr, indices, h, alpha, vol)
+            density, asym, grad_c = op.surface_indicators(x, n, indptr, indices, h, alpha, vol, self.w_dx)
             code = boundary.classify(own_kind, density, asym, self.n0, self.beta, self.gamma,
                                      indptr, indices, kind)
             surface = code == boundary.DIRICHLET
@@ -141,7 +142,7 @@ class SMACScheme:
         n = parts.n_owned
         indptr, indices = self.neighbours(parts.x, n, parts.pid)
         args = (n, indptr, indices, self.h, self.alpha)
-        _, _, grad_c = op.surface_indicators(parts.x, *args, self.vol)
+        _, _, grad_c = op.surface_indicators(parts.x, *args, self.vol, self.w_dx)
         op.shifting(grad_c, parts.u, parts.kind, np.zeros(n, dtype=np.bool_), n, self.h, self.dt, 1.0)
         lmat = op.kernel_correction(parts.x, *args, self.vol)
         op.pressure_acceleration(parts.x, parts.p, parts.kind, lmat, *args, self.vol, self.rho)

@@ -90,7 +90,7 @@ def test_projection_does_not_amplify_divergence_at_free_surface():
 
     x = block(2, 16)
     n, ip, ind, alpha, vol = build(x)
-    dens, asym, _ = op.surface_indicators(x, n, ip, ind, H, alpha, vol)
+    dens, asym, _ = op.surface_indicators(x, n, ip, ind, H, alpha, vol, 1.0)
     from sph_petsc import boundary
 
     kind = np.zeros(n, dtype=np.int8)
