@@ -21,6 +21,16 @@ WALL = 1
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
+def _dist2(x, i, j):
+    """|x_i - x_j|^2."""
+    r2 = 0.0
+    for d in range(x.shape[1]):
+        t = x[i, d] - x[j, d]
+        r2 += t * t
+    return r2
+
+
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
 def brookshaw_factor(r, h, alpha, eta2):
     """F_ij = -2 r dW/dr / (r^2 + eta^2) >= 0, the pair weight of the Laplacian.
 
@@ -53,10 +63,7 @@ def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol, w_dx):
         gs[:] = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            r2 = 0.0
-            for d in range(dim):
-                t = x[i, d] - x[j, d]
-                r2 += t * t
+            r2 = _dist2(x, i, j)
             r = np.sqrt(r2)
             wij = w(r, h, alpha)
             s += wij
@@ -95,10 +102,7 @@ def pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, h, alpha, v
         g[:] = 0.0   # sum_j V_j (p_j - p_i) grad_i W_ij, then L_i times it once
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            r2 = 0.0
-            for d in range(dim):
-                t = x[i, d] - x[j, d]
-                r2 += t * t
+            r2 = _dist2(x, i, j)
             r = np.sqrt(r2)
             f = vol * (p[j] - p[i]) * dwdr(r, h, alpha) / r
             for d in range(dim):
@@ -127,10 +131,7 @@ def viscous_acceleration(x, u, kind, n_rows, indptr, indices, h, alpha, vol, nu,
             continue
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            r2 = 0.0
-            for d in range(dim):
-                t = x[i, d] - x[j, d]
-                r2 += t * t
+            r2 = _dist2(x, i, j)
             f = vol * nu * brookshaw_factor(np.sqrt(r2), h, alpha, eta2)
             for d in range(dim):
                 out[i, d] += f * (u[j, d] - u[i, d])
@@ -181,10 +182,7 @@ def kernel_correction(x, n_rows, indptr, indices, h, alpha, vol):
         b[:] = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            r2 = 0.0
-            for d in range(dim):
-                t = x[i, d] - x[j, d]
-                r2 += t * t
+            r2 = _dist2(x, i, j)
             r = np.sqrt(r2)
             f = vol * dwdr(r, h, alpha) / r
             for a in range(dim):
@@ -212,10 +210,7 @@ def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol):
         m[:] = 0.0   # M_ac = sum_j V_j (u_j - u_i)_a (grad_i W_ij)_c;  div = sum_ac L_ac M_ac
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            r2 = 0.0
-            for d in range(dim):
-                t = x[i, d] - x[j, d]
-                r2 += t * t
+            r2 = _dist2(x, i, j)
             r = np.sqrt(r2)
             f = vol * dwdr(r, h, alpha) / r
             for a in range(dim):
@@ -294,10 +289,7 @@ def wall_contact(x, u, kind, n_rows, indptr, indices, r_contact):
             j = indices[k]
             if kind[j] != WALL:
                 continue
-            r2 = 0.0
-            for d in range(dim):
-                t = x[i, d] - x[j, d]
-                r2 += t * t
+            r2 = _dist2(x, i, j)
             if r2 >= rc2:
                 continue
             r = np.sqrt(r2)
@@ -353,10 +345,7 @@ def laplacian(x, f, n_rows, indptr, indices, h, alpha, vol, eta2):
         s = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            r2 = 0.0
-            for d in range(dim):
-                t = x[i, d] - x[j, d]
-                r2 += t * t
+            r2 = _dist2(x, i, j)
             s += vol * brookshaw_factor(np.sqrt(r2), h, alpha, eta2) * (f[j] - f[i])
         out[i] = s
     return out
@@ -414,10 +403,7 @@ def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, al
             j = indices[k]
             if row[j] == -2 or (kind[i] == WALL and kind[j] == WALL):
                 continue
-            r2 = 0.0
-            for d in range(dim):
-                t = x[i, d] - x[j, d]
-                r2 += t * t
+            r2 = _dist2(x, i, j)
             a = vol * vol * brookshaw_factor(np.sqrt(r2), h, alpha, eta2)
             diag += a
             if row[j] >= 0:

@@ -108,6 +108,7 @@ class Simulation:
                     snaps.write(0, 0, 0.0, self.parts)
             with self.phases("output"):
                 e = self.elevation.measure(comm, self.parts)
+                max_elev = np.maximum(max_elev, e)
                 elev.add(0.0, *e)
             while step < n_steps:
                 self.parts, stats = self.scheme.step(self.parts, t)
