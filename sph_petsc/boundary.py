@@ -20,14 +20,27 @@ Free surface
 
 Walls
     Fixed wall particles fill the kernel support outside the fluid (``ceil(2h/dx)``
-    layers).  They carry the wall velocity (zero in the tank frame) in the divergence and
-    the viscous term, and their pressure is an unknown of the PPE, like a fluid particle
-    that does not move (Koshizuka et al. 1998; Shao & Lo 2003).  This keeps the pair form
-    of the Laplacian symmetric, so the PPE stays SPD for CG.  A wall particle is in the
-    system only if a fluid particle lies within its support; the others are left out
-    (zero flux) and keep p = 0.  Wall particles are never free-surface particles:
-    applying the surface test to them too (as MPS codes do) was tried and made the fluid
-    corner at the meniscus unstable.
+    layers) and carry the wall velocity (zero in the tank frame) in the divergence and
+    the viscous term (no-slip), and the wall particles enter the free-surface sums.
+    Their pressure is a PPE unknown whose row couples to fluid neighbours only
+    (:func:`sph_petsc.operators.wall_rhs`): the weighted mean of the fluid pressure
+    continued by the body force, a symmetric, implicit form of the generalised wall
+    condition of Adami, Hu & Adams (2012).  The matrix stays symmetric and positive
+    definite (CG), and a hydrostatic field is an exact equilibrium (the corrected
+    gradient sees the walls' linear continuation).  A wall particle without a fluid
+    neighbour is left out of the system and keeps p = 0.
+
+    Tried and rejected (measured on the still-water and standing-wave cases):
+
+    * every wall particle an ordinary PPE unknown with the fluid's equation (MPS style,
+      Koshizuka et al. 1998; Shao & Lo 2003): checkerboard wall pressures (-935 / +160 /
+      -115 Pa down a wall) and a spurious current of 7 cm/s at the meniscus of still water;
+      applying the surface test to wall particles as well made the corner unstable;
+    * the explicit Adami extrapolation with walls outside the PPE: inconsistent with the
+      zero-flux PPE rows next to the wall, unstable within 0.6 s of still water;
+    * clipping wall pressures at zero (after the solve, or pair by pair): unstable.
+
+    Fluid-wall contact is guarded by :func:`sph_petsc.operators.wall_contact`.
 """
 
 import numpy as np

@@ -4,9 +4,8 @@ Notation: ``r_ij = x_i - x_j``, ``r = |r_ij|``, ``grad_i W_ij = dW/dr(r) r_ij / 
 ``V_j = m_j / rho_j`` the particle volume (``dx^D``: the fluid is incompressible and every
 particle, fluid or wall, carries the same volume).  Rows ``i`` are the owned particles
 ``0 .. n_rows-1``; neighbours ``j`` are any local particle (owned or ghost).  Wall particles
-take part in every sum with their own state (velocity of the wall, pressure from the PPE):
-the wall treatment is that of fixed wall particles of Koshizuka et al. (1998) / Shao & Lo
-(2003), see :mod:`sph_petsc.boundary`.
+take part in the sums with their own state (the wall velocity, and a pressure from the PPE
+rows of :func:`wall_rhs`); see :mod:`sph_petsc.boundary` for the wall treatment.
 
 Each function states the discrete formula it evaluates.
 """
