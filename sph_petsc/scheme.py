@@ -6,8 +6,11 @@
                (13)  p_{n+1} = p_n + p'
     move             x_{n+1} = x_n + dt u_{n+1}          (symplectic Euler)
 
-The same symmetric gradient (eq. 6) is used for p_n and p', so by linearity
-u_{n+1} = u_n + dt(-grad p_{n+1}/rho + nu lap u_n + f) exactly: the SMAC identity (10).
+The same (kernel-corrected, see operators.pressure_acceleration) gradient is used for p_n
+and p', so by linearity u_{n+1} = u_n + dt(-grad p_{n+1}/rho + nu lap u_n + f) exactly:
+the SMAC identity (10).  Optional, per case: particle shifting after the move (Lind et
+al. 2012), the density-relaxation term in the PPE source (Asai et al. 2012), and the
+wall-contact guard before the move.
 The flow is computed in the frame of the tank: a harmonic tank motion x_T = A sin(wt)
 enters as the body force f = (A w^2 sin(wt), -g) (DESIGN.md), and walls are at rest.
 """
