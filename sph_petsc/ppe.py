@@ -54,7 +54,7 @@ class PPESolver:
         self.ksp = PETSc.KSP().create(comm=comm)
         self.ksp.setFromOptions()
         self.A = None
-        self._last_local_size = None
+        self._last_sizes = None
 
     def assemble(self, indptr, cols, vals):
         """Build the distributed matrix from this rank's rows (global column numbers)."""
@@ -80,9 +80,9 @@ class PPESolver:
         b = A.createVecLeft()
         x = A.createVecRight()
         b.array[:] = rhs
-        if A.getSizes() != self._last_local_size:
+        if A.getSizes() != self._last_sizes:
             self.ksp.reset()  # PETSc cannot change the sizes of a set-up KSP; options are kept
-            self._last_local_size = A.getSizes()
+            self._last_sizes = A.getSizes()
         self.ksp.setOperators(A)
         self.ksp.solve(b, x)
         reason = self.ksp.getConvergedReason()

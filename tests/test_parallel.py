@@ -73,24 +73,14 @@ def test_empty_slab(comm):
     parts, _ = random_particles(comm, n, seed=7, lo=0.0, hi=0.1)
     size = comm.Get_size()
     dec = SlabDecomposition(comm, 2, SUPPORT, 0.0, 1.0, imbalance_tol=1e9)  # never rebalance
-    bounds = np.concatenate(([-np.inf], np.linspace(0.5, 0.9, size - 1), [np.inf])) if size > 1 else [-np.inf, np.inf]
-    dec._set_bounds(bounds)
-    parts = dec.migrate(Particles.concatenate([parts], 2)) if size == 1 else dec.maybe_rebalance(parts, 0.0025, force=True)
-    dec.imbalance_tol = 1e9
-    dec._set_bounds(bounds)
-    dest = dec.owner(parts.x[:, 0])
-    for step in range(5):
+    dec._set_bounds(np.concatenate(([-np.inf], np.linspace(0.5, 0.9, size - 1), [np.inf])))
+    for step in range(5):  # every particle ends on rank 0, a partner of the slab next to it
         parts.x[:, 0] += 0.001
-        parts = dec.migrate(parts) if size == 1 else _move_all(dec, parts)
+        parts = dec.migrate(parts)
         dec.exchange_halo(parts)
     assert np.array_equal(gather_ids(comm, parts), np.arange(n))
     if size > 1:
         assert comm.allreduce(parts.n_owned == 0, op=MPI.LOR)  # some rank is empty
-
-
-def _move_all(dec, parts):
-    """Global redistribution to the (fixed) bounds, through the rebalance path's Alltoallv."""
-    return dec.migrate(parts)
 
 
 @pytest.mark.serial_only
