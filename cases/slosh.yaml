@@ -26,9 +26,12 @@ motion:
   amplitude: 0.0033
   period: 1.1363
 physics:
-  # Particle shifting (Lind et al. 2012) with its anti-clustering term: the run needs it
-  # (without it the meniscus at a wall fails after 2.3 s; with A = 6 after 4.4 s, see README).
+  # The defaults, written out: particle shifting (Lind et al. 2012, A = 6, with its
+  # anti-clustering term) and the fluid-fluid collision guard (0.8 dx, e = 0.2).  Without
+  # the collision guard the run failed at 4.4 s, without either at 2.3 s (see README).
   shifting: 6.0
+  fluid_contact: 0.8
+  restitution: 0.2
 solver:
   rtol: 1.0e-8
   max_it: 500

@@ -40,7 +40,21 @@ Walls
       zero-flux PPE rows next to the wall, unstable within 0.6 s of still water;
     * clipping wall pressures at zero (after the solve, or pair by pair): unstable.
 
-    Fluid-wall contact is guarded by :func:`sph_petsc.operators.wall_contact`.
+    Fluid-wall contact is guarded by :func:`sph_petsc.operators.wall_contact`, and close
+    fluid pairs by the collision model :func:`sph_petsc.operators.fluid_contact`: surface
+    particles carry p = 0, so only that keeps them apart where the surface runs up a wall.
+
+    Tried and rejected for the free surface (measured on still water and the standing wave):
+
+    * ghost air: surface particles kept as unknowns, p = 0 put on an interface dx/2 outside
+      through ghost-fluid weights (kappa (S_0 - A_ii) on the diagonal) in the Laplacian and
+      the gradient.  Exact on a flat lattice surface, but with the tank wall rising above
+      the water the meniscus corner drifts (8 mm/s after 1 s of still water) and the
+      standing wave failed at 0.55 s;
+    * the total-pressure projection (Cummins & Rudman 1999) instead of the increment:
+      still water failed at 0.75 s;
+    * taking "dry" wall particles (no non-surface fluid neighbour) out of the system:
+      9 mm/s in still water, standing wave failed at 0.75 s.
 """
 
 import numpy as np

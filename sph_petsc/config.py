@@ -95,7 +95,9 @@ class Physics:
     free_surface_threshold: float = 0.9   # surface if kernel sum < threshold * full-lattice value
     free_surface_asymmetry: float = 0.2   # ... or if h |sum V grad W| > this
     wall_contact: float = 0.9         # contact guard radius / dx (0 = off), see operators.wall_contact
-    shifting: float = 0.0             # A of the particle shifting D = A h |u| dt (Lind et al. 2012); 0 = off
+    fluid_contact: float = 0.8        # fluid-fluid collision radius / dx (0 = off), see operators.fluid_contact
+    restitution: float = 0.2          # restitution coefficient of the fluid-fluid collision
+    shifting: float = 6.0             # A of the particle shifting D = A h |u| dt (Lind et al. 2012); 0 = off
     density_relaxation: float = 0.0   # alpha of the density-invariance term in the PPE (Asai et al. 2012); 0 = off
     cfl: float = 0.25                 # warn when dt > cfl * h / max|u|
 
@@ -174,6 +176,10 @@ class Case:
             raise ConfigError("physics.free_surface_asymmetry", f"{self.physics.free_surface_asymmetry} must be > 0")
         if not 0 <= self.physics.wall_contact < 1:
             raise ConfigError("physics.wall_contact", f"{self.physics.wall_contact} must lie in [0, 1)")
+        if not 0 <= self.physics.fluid_contact < 1:
+            raise ConfigError("physics.fluid_contact", f"{self.physics.fluid_contact} must lie in [0, 1)")
+        if not 0 <= self.physics.restitution <= 1:
+            raise ConfigError("physics.restitution", f"{self.physics.restitution} must lie in [0, 1]")
         if not 0 <= self.physics.shifting <= 100:
             raise ConfigError("physics.shifting", f"{self.physics.shifting} must lie in [0, 100]")
         if not 0 <= self.physics.density_relaxation <= 1:

@@ -303,6 +303,47 @@ def wall_contact(x, u, kind, n_rows, indptr, indices, r_contact):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
+def fluid_contact(x, u, kind, n_rows, indptr, indices, r_contact, restitution):
+    """Velocity change of the fluid-fluid collision model of MPS codes (Lee et al. 2011).
+
+    For each fluid pair closer than r_contact that is approaching, (u_i - u_j) . n < 0
+    with n = r_ij / r, particle i receives du_i = -(1 + e)/2 ((u_i - u_j) . n) n, e the
+    restitution coefficient: the pair's normal relative velocity is reversed and scaled
+    by e, and the pair's momentum is kept (particle j gets the opposite change on its
+    own row).  The sum runs Jacobi-style over the velocities before the collision, so
+    the result depends neither on the order of the pairs nor on the rank count.
+
+    Why: a free-surface particle carries the Dirichlet value p = 0, so no pressure keeps
+    two surface particles apart.  Where the surface climbs a wall they pile up (pairs
+    at 0.15 dx were measured in the standing wave just before it failed at 1.4 s); this
+    guard is what stops that.  At rest no pair is closer than dx, and it never acts.
+    Returns the velocity change of the owned rows (fluid rows only).
+    """
+    dim = x.shape[1]
+    du = np.zeros((n_rows, dim))
+    rc2 = r_contact * r_contact
+    c = 0.5 * (1.0 + restitution)
+    for i in range(n_rows):
+        if kind[i] != FLUID:
+            continue
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            if kind[j] != FLUID:
+                continue
+            r2 = _dist2(x, i, j)
+            if r2 >= rc2 or r2 == 0.0:
+                continue
+            r = np.sqrt(r2)
+            vn = 0.0
+            for d in range(dim):
+                vn += (u[i, d] - u[j, d]) * (x[i, d] - x[j, d]) / r
+            if vn < 0.0:
+                for d in range(dim):
+                    du[i, d] -= c * vn * (x[i, d] - x[j, d]) / r
+    return du
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
 def shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
     """Particle shifting displacement (Lind, Xu, Stansby & Rogers 2012):
 

@@ -55,6 +55,8 @@ class SMACScheme:
         self.relax = case.physics.density_relaxation
         self.gamma = case.physics.free_surface_asymmetry
         self.r_contact = case.physics.wall_contact * self.dx
+        self.r_fluid = case.physics.fluid_contact * self.dx
+        self.restitution = case.physics.restitution
         self.shift = case.physics.shifting
         self.w_dx = w(self.dx, self.h, self.alpha)
         self.neighbours = NeighbourSearch(self.support)
@@ -128,6 +130,15 @@ class SMACScheme:
             acc = op.pressure_acceleration(x, p_prime, kind, lmat, n, indptr, indices, h, alpha, vol, rho)
             u_new = u_star[:n]
             u_new[fluid] += dt * acc[fluid]
+            if self.r_fluid > 0:
+                u_all = np.zeros((parts.n_total, self.dim))
+                u_all[:n] = u_new
+        if self.r_fluid > 0:
+            with ph("halo"):
+                decomp.update_ghosts(u_all)
+        with ph("operators"):
+            if self.r_fluid > 0:
+                u_new += op.fluid_contact(x, u_all, kind, n, indptr, indices, self.r_fluid, self.restitution)
             if self.r_contact > 0:
                 op.wall_contact(x, u_new, kind, n, indptr, indices, self.r_contact)
             parts.drop_ghosts()
@@ -152,6 +163,7 @@ class SMACScheme:
         op.viscous_acceleration(parts.x, parts.u, parts.kind, *args, self.vol, 1e-6, self.eta2)
         op.divergence(parts.x, parts.u, lmat, *args, self.vol)
         op.wall_contact(parts.x, parts.u.copy(), parts.kind, n, indptr, indices, 0.0)
+        op.fluid_contact(parts.x, parts.u, parts.kind, n, indptr, indices, 0.0, 0.2)
         row = np.full(parts.n_total, -2, dtype=np.int64)
         op.ppe_rows(parts.x, parts.kind, row, parts.p, np.zeros(n), *args, self.vol, self.eta2)
         self.comm.Barrier()

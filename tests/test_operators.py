@@ -133,3 +133,29 @@ def test_ppe_matrix_symmetric_positive_diagonal():
         dense[i, c[a[i]:a[i + 1]]] += v[a[i]:a[i + 1]]
     assert np.allclose(dense, dense.T, rtol=0, atol=1e-15 * np.abs(dense).max())
     assert np.all(np.linalg.eigvalsh(dense) > 0)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_fluid_contact_conserves_momentum_and_separates_close_pairs(dim):
+    """The collision guard keeps total momentum, reverses approaching close pairs
+    (scaled by the restitution e) and leaves a lattice at its spacing untouched."""
+    x = block(dim, 6, jitter=0.45, seed=3)
+    n, ip, ind, _, _ = build(x)
+    kind = np.zeros(n, dtype=np.int64)
+    u = np.random.default_rng(4).normal(size=(n, dim))
+    du = op.fluid_contact(x, u, kind, n, ip, ind, 0.8 * DX, 0.2)
+    assert np.abs(du).max() > 0                      # the jittered block has close pairs
+    np.testing.assert_allclose(du.sum(axis=0), 0.0, atol=1e-12)
+    # a single approaching pair: normal relative velocity -> -e times itself
+    x2 = np.zeros((2, dim))
+    x2[1, 0] = 0.5 * DX
+    u2 = np.zeros((2, dim))
+    u2[0, 0], u2[1, 0], u2[:, -1] = 1.0, -1.0, 0.3
+    n2, ip2, ind2, _, _ = build(x2)
+    v = u2 + op.fluid_contact(x2, u2, np.zeros(2, dtype=np.int64), n2, ip2, ind2, 0.8 * DX, 0.2)
+    np.testing.assert_allclose(v[1, 0] - v[0, 0], -0.2 * (u2[1, 0] - u2[0, 0]))
+    np.testing.assert_allclose(v[:, -1], 0.3)       # tangential velocity untouched
+    lattice = block(dim, 6)
+    n3, ip3, ind3, _, _ = build(lattice)
+    assert not op.fluid_contact(lattice, u[:n3], np.zeros(n3, dtype=np.int64), n3, ip3, ind3,
+                                0.8 * DX, 0.2).any()
