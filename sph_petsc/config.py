@@ -117,6 +117,74 @@ class Output:
 
 
 @dataclass(frozen=True)
+class Structure:
+    """A rigid internal structure of wall particles, fixed to the tank (see geometry.py)."""
+    type: Literal["box", "plate", "polyline"]
+    name: str = ""
+    lo: tuple[float, ...] = ()        # box: lower corner [x, (y,) z] [m]
+    hi: tuple[float, ...] = ()        # box: upper corner
+    points: tuple[tuple[float, ...], ...] = ()   # plate (2) / polyline (>= 2) points [x, z] in the x-z plane
+    thickness: float = 0.0            # plate / polyline thickness [m], >= 2 dx
+    span: tuple[float, ...] = ()      # 3D plate / polyline: [y0, y1]; default the tank width
+
+    def validate(self, key, case):
+        dim, dx = case.dim, case.particles.spacing
+        size = case.tank.size
+        if self.type == "box":
+            for name in ("lo", "hi"):
+                v = getattr(self, name)
+                if len(v) != dim:
+                    raise ConfigError(f"{key}.{name}", f"a box needs {dim} coordinates, got {len(v)}")
+                for d, c in enumerate(v):
+                    if not 0 <= c <= size[d]:
+                        raise ConfigError(f"{key}.{name}[{d}]", f"{c} m lies outside the tank [0, {size[d]}]")
+            for d in range(dim):
+                if not self.hi[d] - self.lo[d] >= 2 * dx - 1e-12:
+                    raise ConfigError(f"{key}.hi[{d}]", f"the box must be at least 2 spacings ({2 * dx} m) "
+                                      f"thick, got {self.hi[d] - self.lo[d]:.4g} m")
+            if self.points or self.thickness or self.span:
+                raise ConfigError(key, "a box takes lo and hi only")
+            return
+        need = 2 if self.type == "plate" else None
+        if (need and len(self.points) != 2) or len(self.points) < 2:
+            raise ConfigError(f"{key}.points", f"a {self.type} needs {'exactly' if need else 'at least'} 2 points, "
+                              f"got {len(self.points)}")
+        for k, pt in enumerate(self.points):
+            if len(pt) != 2:
+                raise ConfigError(f"{key}.points[{k}]", f"points are [x, z], got {len(pt)} coordinates")
+            for d, c in zip((0, dim - 1), pt):
+                if not 0 <= c <= size[d]:
+                    raise ConfigError(f"{key}.points[{k}]", f"{list(pt)} lies outside the tank")
+        if not self.thickness >= 2 * dx - 1e-12:
+            raise ConfigError(f"{key}.thickness", f"{self.thickness} m must be >= 2 spacings ({2 * dx} m)")
+        if self.span:
+            if dim != 3 or len(self.span) != 2 or not 0 <= self.span[0] < self.span[1] <= size[1]:
+                raise ConfigError(f"{key}.span", "is [y0, y1] within the tank width, 3D only")
+        if self.lo or self.hi:
+            raise ConfigError(key, f"a {self.type} takes points and thickness, not lo/hi")
+
+
+@dataclass(frozen=True)
+class Gauge:
+    x: float                          # wave gauge position [m]
+    y: float = -1.0                   # 3D: y position; default mid-width
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class PressureProbe:
+    at: tuple[float, ...]             # point [x, (y,) z] [m]
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Probes:
+    gauges: tuple[Gauge, ...] = ()
+    pressure: tuple[PressureProbe, ...] = ()
+    interval: float = 0.01            # probe CSV interval [s]
+
+
+@dataclass(frozen=True)
 class Case:
     dim: int
     particles: Particles
@@ -130,6 +198,8 @@ class Case:
     physics: Physics = field(default_factory=Physics)
     solver: Solver = field(default_factory=Solver)
     output: Output = field(default_factory=Output)
+    structures: tuple[Structure, ...] = ()
+    probes: Probes = field(default_factory=Probes)
 
     def validate(self):
         dx = self.particles.spacing
@@ -195,6 +265,18 @@ class Case:
                 raise ConfigError(f"solver.petsc_options.{k}", "option names are given without the leading '-'")
             if not isinstance(v, (str, int, float, bool)) and v is not None:
                 raise ConfigError(f"solver.petsc_options.{k}", f"value {v!r} must be a scalar")
+        for k, st in enumerate(self.structures):
+            st.validate(f"structures[{k}]", self)
+        for k, g in enumerate(self.probes.gauges):
+            if not 0 <= g.x <= self.tank.size[0]:
+                raise ConfigError(f"probes.gauges[{k}].x", f"{g.x} m lies outside the tank")
+            if self.dim == 3 and g.y != -1.0 and not 0 <= g.y <= self.tank.size[1]:
+                raise ConfigError(f"probes.gauges[{k}].y", f"{g.y} m lies outside the tank")
+        for k, pr in enumerate(self.probes.pressure):
+            if len(pr.at) != self.dim:
+                raise ConfigError(f"probes.pressure[{k}].at", f"needs {self.dim} coordinates, got {len(pr.at)}")
+        if not self.probes.interval > 0:
+            raise ConfigError("probes.interval", f"{self.probes.interval} must be > 0")
         for name in ("elevation_interval", "progress_interval"):
             v = getattr(self.output, name)
             if not v > 0:

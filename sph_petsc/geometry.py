@@ -1,4 +1,4 @@
-"""Initial particle sets: the fluid fill and the wall layers of a rectangular tank.
+"""Initial particle sets: the fluid fill, the wall layers of a rectangular tank, structures.
 
 Everything is built from lattice *blocks*: an axis-aligned box of ``counts`` particles at
 spacing dx, centres at ``lo + (i + 1/2) dx``.  A block numbers its particles x-major
@@ -6,6 +6,14 @@ spacing dx, centres at ``lo + (i + 1/2) dx``.  A block numbers its particles x-m
 persistent ids.  Each rank generates only the lattice columns of its own slab: generation
 is O(N / ranks) in memory and time, and the persistent ids do not depend on the number of
 ranks (which the rank-independence test relies on).
+
+Internal structures (``case.structures``: boxes, plates and polylines with a thickness)
+are made of wall particles on the same lattice as the fluid: every lattice site of the
+inner tank whose centre lies inside a structure becomes a wall particle, and the fluid
+particle that would sit there is not generated, so nothing overlaps.  They get the same
+boundary treatment as the tank walls (:mod:`sph_petsc.boundary`) and, like the walls, are
+at rest in the tank frame, i.e. they move with the tank.  A structure at least 2 spacings
+thick keeps fluid particles on its two sides out of each other's support (2h = 2.4 dx).
 """
 
 from __future__ import annotations
@@ -77,22 +85,95 @@ def tank_blocks(case):
     return blocks
 
 
+def _segment_distance(px, pz, a, b):
+    """Distance of points (px, pz) from the segment a-b in the x-z plane."""
+    ax, az = a
+    bx, bz = b
+    vx, vz = bx - ax, bz - az
+    ll = vx * vx + vz * vz
+    t = np.clip(((px - ax) * vx + (pz - az) * vz) / ll, 0.0, 1.0) if ll > 0 else np.zeros_like(px)
+    return np.hypot(px - ax - t * vx, pz - az - t * vz)
+
+
+def inside_structures(case, x, shrink=0.0):
+    """True where a point lies inside a structure (the solid the wall particles fill).
+
+    ``shrink`` moves every face inward by that distance (a tolerance for the tests).
+    Boxes are [lo, hi]; plates and polylines are the points within thickness/2 of the
+    line in the x-z plane (and within ``span`` in y, 3D).
+    """
+    inside = np.zeros(len(x), dtype=bool)
+    if not case.structures or len(x) == 0:
+        return inside
+    eps = 1e-9 * case.particles.spacing
+    px, pz = x[:, 0], x[:, -1]
+    for st in case.structures:
+        if st.type == "box":
+            lo = np.asarray(st.lo) + shrink - eps
+            hi = np.asarray(st.hi) - shrink + eps
+            inside |= np.all((x >= lo) & (x <= hi), axis=1)
+            continue
+        half = 0.5 * st.thickness - shrink + eps
+        near = np.zeros(len(x), dtype=bool)
+        for a, b in zip(st.points[:-1], st.points[1:]):
+            near |= _segment_distance(px, pz, a, b) <= half
+        if case.dim == 3:
+            y0, y1 = st.span or (0.0, case.tank.size[1])
+            near &= (x[:, 1] >= y0 + shrink - eps) & (x[:, 1] <= y1 - shrink + eps)
+        inside |= near
+    return inside
+
+
+def _structure_sites(case, x_lo, x_hi, pid0):
+    """Wall particles of the structures: lattice sites of the inner tank inside one."""
+    dx = case.particles.spacing
+    cells = tuple(int(round(s / dx)) for s in case.tank.size)
+    grid = Block((0.0,) * case.dim, cells, WALL, pid0)
+    x, pid = grid.generate(dx, x_lo, x_hi)
+    keep = inside_structures(case, x)
+    return x[keep], pid[keep]
+
+
 def generate(case, x_lo=-np.inf, x_hi=np.inf):
     """Generate (x, kind, pid) of the tank case restricted to centres in [x_lo, x_hi)."""
     dx = case.particles.spacing
     xs, kinds, pids = [], [], []
-    for b in tank_blocks(case):
+    blocks = tank_blocks(case)
+    for b in blocks:
         x, pid = b.generate(dx, x_lo, x_hi)
+        if b.kind == FLUID and case.structures:
+            keep = ~inside_structures(case, x)
+            x, pid = x[keep], pid[keep]
         xs.append(x)
         pids.append(pid)
         kinds.append(np.full(len(pid), b.kind, dtype=np.int8))
+    if case.structures:
+        last = blocks[-1]
+        x, pid = _structure_sites(case, x_lo, x_hi, last.pid0 + last.size)
+        xs.append(x)
+        pids.append(pid)
+        kinds.append(np.full(len(pid), WALL, dtype=np.int8))
     return np.concatenate(xs), np.concatenate(kinds), np.concatenate(pids)
 
 
 def counts(case):
-    """(n_fluid, n_wall) of the full case, without generating it."""
+    """(n_fluid, n_wall) of the full case.
+
+    Without structures from the block sizes alone; with structures by generating the
+    lattice in x-chunks (memory O(one chunk)).
+    """
     blocks = tank_blocks(case)
-    return blocks[0].size, sum(b.size for b in blocks[1:])
+    n_fluid, n_wall = blocks[0].size, sum(b.size for b in blocks[1:])
+    if not case.structures:
+        return n_fluid, n_wall
+    dx = case.particles.spacing
+    length = case.tank.size[0]
+    step = max(dx, length / 64)
+    for a in np.arange(0.0, length, step):
+        x, _ = blocks[0].generate(dx, a, a + step)
+        n_fluid -= int(inside_structures(case, x).sum())
+        n_wall += len(_structure_sites(case, a, a + step, 0)[0])
+    return n_fluid, n_wall
 
 
 def initial_velocity(case, x):

@@ -50,6 +50,7 @@ class SnapshotWriter:
                   "kind": parts.kind[:n], "gid": parts.pid[:n]}
         path = os.path.join(self.dir, f"snap_{index:05d}.h5")
         attrs = {"time": t, "step": step, "dim": parts.dim, "ranks": comm.Get_size(), "case": self.case_yaml}
+        total = None
         if self.parallel:
             counts = comm.allgather(n)
             start, total = sum(counts[:comm.Get_rank()]), sum(counts)
@@ -66,28 +67,67 @@ class SnapshotWriter:
                     for name, parts_ in gathered.items():
                         f.create_dataset(name, data=np.concatenate(parts_))
                     f.attrs.update(attrs)
-        self.files.append((t, os.path.basename(path)))
+        self.files.append((t, os.path.basename(path), total if self.parallel else sum(comm.allgather(n))))
+        if comm.Get_rank() == 0:
+            write_xdmf(os.path.join(self.dir, "snapshots.xdmf"), self.files, parts.dim)
 
 
-class ElevationCSV:
-    """Rank 0 appends ``time, left, right`` rows (elevation above still water, m)."""
+class TimeSeriesCSV:
+    """Rank 0 appends rows ``time, <columns>`` to a CSV file (flushed at every output time)."""
 
-    def __init__(self, comm, out_dir):
+    def __init__(self, comm, path, columns):
         self.root = comm.Get_rank() == 0
         self.fh = None
         if self.root:
-            self.fh = open(os.path.join(out_dir, "wall_elevation.csv"), "w", newline="")
+            self.fh = open(path, "w", newline="")
             self.writer = csv.writer(self.fh)
-            self.writer.writerow(["time", "left", "right"])
+            self.writer.writerow(["time"] + list(columns))
 
-    def add(self, t, left, right):
+    def add(self, t, *values):
         if self.root:
-            self.writer.writerow([f"{t:.6f}", f"{left:.6e}", f"{right:.6e}"])
+            self.writer.writerow([f"{t:.6f}"] + [f"{v:.6e}" for v in values])
 
     def close(self):
         if self.fh:
             self.fh.close()
             self.fh = None
+
+
+def ElevationCSV(comm, out_dir):
+    """``wall_elevation.csv``: time, left, right (elevation above still water, m)."""
+    return TimeSeriesCSV(comm, os.path.join(out_dir, "wall_elevation.csv"), ["left", "right"])
+
+
+def write_xdmf(path, files, dim):
+    """An XDMF 2 index of the snapshots: a temporal collection of point clouds.
+
+    ParaView (Xdmf reader) and VisIt open it as a time series; each snapshot is a
+    Polyvertex grid whose geometry is ``/position`` (XY in 2D, XYZ in 3D) and whose
+    attributes are every other dataset of the file (velocity as a vector, the rest as
+    scalars).  Rewritten after every snapshot, so an interrupted run stays readable.
+    """
+    geo = "XY" if dim == 2 else "XYZ"
+    fields = [("velocity", "Vector", "Float", 8, dim), ("pressure", "Scalar", "Float", 8, 1),
+              ("kind", "Scalar", "Char", 1, 1), ("gid", "Scalar", "Int", 8, 1)]
+    lines = ['<?xml version="1.0" ?>', '<!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>', '<Xdmf Version="2.0">', " <Domain>",
+             '  <Grid Name="snapshots" GridType="Collection" CollectionType="Temporal">']
+    for t, name, n in files:
+        def item(ds, ntype, prec, comps):
+            dims = f"{n} {comps}" if comps > 1 else f"{n}"
+            return (f'<DataItem Dimensions="{dims}" NumberType="{ntype}" Precision="{prec}" Format="HDF">'
+                    f"{name}:/{ds}</DataItem>")
+        lines += [f'   <Grid Name="{name}" GridType="Uniform">', f'    <Time Value="{t:.9g}"/>',
+                  f'    <Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>',
+                  f'    <Geometry GeometryType="{geo}">{item("position", "Float", 8, dim)}</Geometry>']
+        for ds, atype, ntype, prec, comps in fields:
+            lines.append(f'    <Attribute Name="{ds}" AttributeType="{atype}" Center="Node">'
+                         f"{item(ds, ntype, prec, comps)}</Attribute>")
+        lines.append("   </Grid>")
+    lines += ["  </Grid>", " </Domain>", "</Xdmf>", ""]
+    tmp = path + ".tmp"
+    with open(tmp, "w") as fh:
+        fh.write("\n".join(lines))
+    os.replace(tmp, path)
 
 
 def write_summary(comm, out_dir, summary):

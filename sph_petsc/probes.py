@@ -1,4 +1,4 @@
-"""Probes: free-surface elevation at the two end walls of the tank."""
+"""Probes: wave gauges (free-surface elevation) and pressure probes, and the wall elevation."""
 
 from __future__ import annotations
 
@@ -8,31 +8,134 @@ from mpi4py import MPI
 from .operators import FLUID
 
 
-class WallElevation:
-    """Elevation above still water at x = 0 and x = L.
+def _w_array(r, h, alpha):
+    """Cubic spline W(r) for an array (the formula of :func:`sph_petsc.kernels.w`)."""
+    q = r / h
+    out = np.where(q < 1.0, 1.0 - 1.5 * q ** 2 + 0.75 * q ** 3, np.where(q < 2.0, 0.25 * (2.0 - q) ** 3, 0.0))
+    return alpha * out
 
-    The surface at a wall is the top of the highest fluid particle (centre + dx/2) within
-    a strip 2 dx wide along that wall; at rest this is exactly the fill depth, so the
-    elevation is 0.  Reduced over ranks with MPI MAX.
+
+def _kernel_sums(points, xs, values, h, alpha):
+    """sum_j W(|p - x_j|) and sum_j W f_j for each point, over the x_j near the points."""
+    if len(xs) == 0 or len(points) == 0:
+        return np.zeros(len(points)), np.zeros(len(points))
+    lo, hi = points.min(0) - 2 * h, points.max(0) + 2 * h
+    near = np.all((xs > lo) & (xs < hi), axis=1)
+    xs, values = xs[near], values[near]
+    if len(xs) == 0:
+        return np.zeros(len(points)), np.zeros(len(points))
+    wk = _w_array(np.sqrt(((points[:, None, :] - xs[None, :, :]) ** 2).sum(-1)), h, alpha)
+    return wk.sum(1), wk @ values
+
+
+class Gauges:
+    """Wave gauges (free-surface elevation above still water at given x) and pressure probes.
+
+    Wave gauge: along the vertical line through (x[, y]) the fluid fraction of the
+    kernel mass not taken by solids, phi(z) = C_f / (1 - C_w) with C_f, C_w = sum_j V_j
+    W(|p - x_j|) over fluid and over wall particles, is sampled every dx/4; the surface is
+    the first height, scanning up from the bottom, where phi falls below 1/2, linearly
+    interpolated (the concentration gauge of SPH codes, e.g. DualSPHysics' MeasureTool,
+    with the walls divided out so that a gauge at a wall or above a structure reads the
+    same as one in open water).  Samples inside a solid (1 - C_w < 1/4) are skipped.
+    Droplets and spray above the water column do not count: only the first crossing does.
+
+    Pressure probe: the Shepard interpolation sum_j V_j W p_j / sum_j V_j W over fluid
+    particles at a point, e.g. on a wall or a structure face (NaN when no fluid is within
+    the support).  Both reduce the local sums over ranks, so any rank count gives the same
+    values.
+    """
+
+    def __init__(self, case, gauges=None, pressure=None):
+        from .kernels import normalisation
+
+        self.case = case
+        pc = case.particles
+        self.dx, self.h, self.dim = pc.spacing, pc.h, case.dim
+        self.alpha = normalisation(self.dim, self.h)
+        self.vol = self.dx ** self.dim
+        self.depth = case.fill.depth
+        gauges = case.probes.gauges if gauges is None else gauges
+        pressure = case.probes.pressure if pressure is None else pressure
+        self.gauge_names = [g.name or f"gauge{k}" for k, g in enumerate(gauges)]
+        self.probe_names = [q.name or f"p{k}" for k, q in enumerate(pressure)]
+        height = case.tank.size[-1]
+        self.z = np.arange(0.0, height + self.dx, 0.25 * self.dx)
+        lines = []
+        for g in gauges:
+            pt = np.zeros((len(self.z), self.dim))
+            pt[:, 0] = g.x
+            if self.dim == 3:
+                pt[:, 1] = g.y if g.y != -1.0 else 0.5 * case.tank.size[1]
+            pt[:, -1] = self.z
+            lines.append(pt)
+        self.lines = lines
+        self.points = np.array([q.at for q in pressure], dtype=float).reshape(-1, self.dim)
+
+    @property
+    def columns(self):
+        return [f"eta_{n}" for n in self.gauge_names] + [f"p_{n}" for n in self.probe_names]
+
+    def measure(self, comm, parts):
+        """Gauge elevations above still water, then probe pressures (collective)."""
+        n = parts.n_owned
+        fluid = parts.kind[:n] == FLUID
+        x, p = parts.x[:n], parts.p[:n]
+        xf, pf, xw = x[fluid], p[fluid], x[~fluid]
+        sums = []
+        for line in self.lines:
+            cf, _ = _kernel_sums(line, xf, pf, self.h, self.alpha)
+            cw, _ = _kernel_sums(line, xw, np.zeros(len(xw)), self.h, self.alpha)
+            sums += [self.vol * cf, self.vol * cw]
+        if len(self.points):
+            s0, s1 = _kernel_sums(self.points, xf, pf, self.h, self.alpha)
+            sums += [s0, s1]
+        if not sums:
+            return np.zeros(0)
+        buf = np.concatenate(sums)
+        comm.Allreduce(MPI.IN_PLACE, buf, op=MPI.SUM)
+        out = []
+        nz = len(self.z)
+        for k in range(len(self.lines)):
+            cf = buf[2 * k * nz:(2 * k + 1) * nz]
+            cw = buf[(2 * k + 1) * nz:(2 * k + 2) * nz]
+            out.append(self.surface(cf, cw) - self.depth)
+        if len(self.points):
+            base = 2 * len(self.lines) * nz
+            m = len(self.points)
+            s0, s1 = buf[base:base + m], buf[base + m:]
+            out += list(np.where(s0 > 1e-12, s1 / np.where(s0 > 1e-12, s0, 1.0), np.nan))
+        return np.array(out)
+
+    def surface(self, cf, cw):
+        """First height where the fluid fraction falls below 1/2, scanning upward."""
+        room = 1.0 - cw
+        solid = room < 0.25
+        phi = np.where(solid, 1.0, cf / np.where(solid, 1.0, room))
+        wet = phi >= 0.5
+        if not wet[~solid].any():
+            return np.nan
+        dry = np.nonzero(~wet)[0]
+        if dry.size == 0:
+            return float(self.z[-1])
+        k = int(dry[0])
+        if k == 0:
+            return float(self.z[0])
+        z0, z1, c0, c1 = self.z[k - 1], self.z[k], phi[k - 1], phi[k]
+        return float(z0 + (c0 - 0.5) * (z1 - z0) / (c0 - c1))
+
+
+class WallElevation(Gauges):
+    """Free-surface elevation above still water at the two end walls: the wave gauges of
+    :class:`Gauges` on the first fluid column, x = dx/2 and x = L - dx/2 (mid-width in 3D).
+
+    (Until 2026-12 this was the top of the highest fluid particle within 2 dx of the wall,
+    which spray climbing the wall inflated; the gauge ignores spray above the water.)
     """
 
     def __init__(self, case):
-        self.dx = case.particles.spacing
-        self.length = case.tank.size[0]
-        self.depth = case.fill.depth
-        self.strip = 2.0 * self.dx
+        from .config import Gauge
 
-    def local_tops(self, parts):
-        n = parts.n_owned
-        fluid = parts.kind[:n] == FLUID
-        x0, z = parts.x[:n, 0], parts.x[:n, -1]
-        tops = []
-        for mask in (x0 < self.strip, x0 > self.length - self.strip):
-            sel = fluid & mask
-            tops.append(z[sel].max() if sel.any() else -np.inf)
-        return np.array(tops)
-
-    def measure(self, comm, parts):
-        tops = self.local_tops(parts)
-        comm.Allreduce(MPI.IN_PLACE, tops, op=MPI.MAX)
-        return tops + 0.5 * self.dx - self.depth
+        dx, length = case.particles.spacing, case.tank.size[0]
+        super().__init__(case, gauges=[Gauge(0.5 * dx, name="left"), Gauge(length - 0.5 * dx, name="right")],
+                         pressure=[])

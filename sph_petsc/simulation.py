@@ -14,10 +14,10 @@ from . import geometry
 from .decomposition import MigrationError, SlabDecomposition
 from .kernels import SUPPORT
 from .operators import FLUID
-from .output import ElevationCSV, SnapshotWriter, write_summary
+from .output import ElevationCSV, SnapshotWriter, TimeSeriesCSV, write_summary
 from .particles import Particles
 from .ppe import PPESolver, SolverError
-from .probes import WallElevation
+from .probes import Gauges, WallElevation
 from .scheme import SMACScheme
 from .timing import PHASES, Phases
 
@@ -55,12 +55,15 @@ class Simulation:
         a, b = self.decomp.slab
         parts = initial_particles(case, a, b)
         self.parts = self.decomp.maybe_rebalance(parts, dx / 4, force=True)
-        self.n_fluid, self.n_wall = geometry.counts(case)
+        own = self.parts.kind[:self.parts.n_owned]
+        self.n_fluid = comm.allreduce(int((own == FLUID).sum()), op=MPI.SUM)
+        self.n_wall = comm.allreduce(int((own != FLUID).sum()), op=MPI.SUM)
         self.phases = Phases()
         s = case.solver
         self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options)
         self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
         self.elevation = WallElevation(case)
+        self.gauges = Gauges(case) if case.probes.gauges or case.probes.pressure else None
         # the tank's inner box; open at the top, where 10 tank heights count as leaving it
         size = np.array(case.tank.size, dtype=float)
         self.box_lo = np.zeros(case.dim)
@@ -88,6 +91,9 @@ class Simulation:
         elev_every = max(1, int(round(case.output.elevation_interval / dt)))
         snaps = SnapshotWriter(comm, self.out_dir, case) if case.output.snapshots and out_every else None
         elev = ElevationCSV(comm, self.out_dir)
+        probe_every = max(1, int(round(case.probes.interval / dt)))
+        probes = TimeSeriesCSV(comm, os.path.join(self.out_dir, "probes.csv"), self.gauges.columns) \
+            if self.gauges else None
         summary = {"case": case.name, "ranks": self.size, "dim": case.dim, "n_fluid": self.n_fluid,
                    "n_wall": self.n_wall, "dt": dt, "t_end": t_end, "steps": 0, "status": "running",
                    "solver": self.ppe.describe()}
@@ -110,6 +116,8 @@ class Simulation:
                 e = self.elevation.measure(comm, self.parts)
                 max_elev = np.maximum(max_elev, e)
                 elev.add(0.0, *e)
+                if probes:
+                    probes.add(0.0, *self.gauges.measure(comm, self.parts))
             while step < n_steps:
                 self.parts, stats = self.scheme.step(self.parts, t)
                 step += 1
@@ -132,6 +140,8 @@ class Simulation:
                         e = self.elevation.measure(comm, self.parts)
                         max_elev = np.maximum(max_elev, e)
                         elev.add(t, *e)
+                    if probes and step % probe_every == 0:
+                        probes.add(t, *self.gauges.measure(comm, self.parts))
                     if snaps and step % out_every == 0:
                         snaps.write(step // out_every, step, t, self.parts)
                 now = time.perf_counter()
@@ -146,6 +156,8 @@ class Simulation:
             error = exc
         wall = time.perf_counter() - t_loop
         elev.close()
+        if probes:
+            probes.close()
         phases = {k: comm.allreduce(v, op=MPI.MAX) for k, v in self.phases.seconds.items()}
         its = np.array(its_all) if its_all else np.zeros(1)
         summary.update({

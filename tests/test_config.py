@@ -20,7 +20,8 @@ def base():
         return yaml.safe_load(fh)
 
 
-@pytest.mark.parametrize("name", ["slosh", "hydrostatic", "standing_wave", "hydrostatic_3d"])
+@pytest.mark.parametrize("name", ["slosh", "hydrostatic", "standing_wave", "hydrostatic_3d",
+                                  "slosh_l_baffle", "slosh_box_baffle"])
 def test_shipped_cases_load(name):
     case = load_case(os.path.join(CASES, f"{name}.yaml"))
     assert case.name == name
@@ -47,6 +48,15 @@ def test_slosh_case_is_the_seed_case():
     (lambda d: d.update(motion={"type": "shake"}), "motion.type"),
     (lambda d: d.update(solver={"rtol": 2}), "solver.rtol"),
     (lambda d: d.pop("time"), "time"),
+    (lambda d: d.update(structures=[{"type": "disc"}]), "structures[0].type"),
+    (lambda d: d.update(structures=[{"type": "box", "lo": [0.1, 0.1], "hi": [0.11, 0.2]}]), "structures[0].hi[0]"),
+    (lambda d: d.update(structures=[{"type": "box", "lo": [0.1, 0.1], "hi": [0.9, 0.2]}]), "structures[0].hi[0]"),
+    (lambda d: d.update(structures=[{"type": "plate", "points": [[0, 0.1], [0.2, 0.1]],
+                                     "thickness": 0.01}]), "structures[0].thickness"),
+    (lambda d: d.update(structures=[{"type": "polyline", "points": [[0, 0.1]], "thickness": 0.03}]),
+     "structures[0].points"),
+    (lambda d: d.update(probes={"gauges": [{"x": 2.0}]}), "probes.gauges[0].x"),
+    (lambda d: d.update(probes={"pressure": [{"at": [0.1]}]}), "probes.pressure[0].at"),
 ])
 def test_bad_values_name_the_key(tmp_path, edit, key):
     d = base()

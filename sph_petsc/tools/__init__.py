@@ -1,0 +1,1 @@
+"""Command-line tools built on the solver (``python -m sph_petsc.tools.<name>``)."""
