@@ -1,9 +1,10 @@
 # The seed's sloshing tank with an L-type structure on each end wall (Asai, Sugi & Sonoda,
 # section 3.2).  The paper gives no dimensions; these follow the spirit of Muto, Kasai &
-# Nakahara (1988): a horizontal arm 3 cm thick leaving each end wall 8 cm below the still
-# water (z = 0.22-0.25 m), 13 cm long, and at its tip a vertical lip 3 cm thick rising
-# to z = 0.34 m, 4 cm above the still water (x = 0.10-0.13 m from the wall).  Water trapped
-# behind the lip rides over its top when the surface at the wall rises.
+# Nakahara (1988): on each end wall a vertical plate 2 cm thick from z = 0.19 m to 0.35 m,
+# spanning the still-water level, with a horizontal lip 3 cm thick at its top reaching 13 cm
+# toward the centre (z = 0.32-0.35 m, its underside 2 cm above the still water).  The wall
+# gauges stand on the plate faces (x = 0.025 m and 0.775 m): water that reaches the lip
+# reads as the lip's top (+5 cm), more when it rides over the lip.
 # Excitation: A = 0.33 cm at this configuration's own first-mode period, measured by
 #     ./run_mpi.sh -n 2 -m sph_petsc.tools.natural_period cases/slosh_l_baffle.yaml
 # (see README, "The seed's sloshing study").
@@ -30,14 +31,17 @@ motion:
   amplitude: 0.0033
   period: 1.1363
 structures:
-  - {type: polyline, name: L_left, points: [[0.0, 0.235], [0.115, 0.235], [0.115, 0.325]], thickness: 0.03}
-  - {type: polyline, name: L_right, points: [[0.80, 0.235], [0.685, 0.235], [0.685, 0.325]], thickness: 0.03}
+  - {type: plate, name: L_left_wall, points: [[0.01, 0.20], [0.01, 0.335]], thickness: 0.02}
+  - {type: plate, name: L_left_lip, points: [[0.0, 0.335], [0.115, 0.335]], thickness: 0.03}
+  - {type: plate, name: L_right_wall, points: [[0.79, 0.20], [0.79, 0.335]], thickness: 0.02}
+  - {type: plate, name: L_right_lip, points: [[0.80, 0.335], [0.685, 0.335]], thickness: 0.03}
 probes:
+  wall_gauges: [0.025, 0.775]
   gauges:
     - {x: 0.005, name: left_wall}
     - {x: 0.20, name: x020}
     - {x: 0.40, name: centre}
     - {x: 0.795, name: right_wall}
   pressure:
-    - {at: [0.0, 0.05], name: left_wall_z005}
-    - {at: [0.0, 0.29], name: left_wall_z029}
+    - {at: [0.02, 0.05], name: left_plate_z005}
+    - {at: [0.02, 0.29], name: left_plate_z029}

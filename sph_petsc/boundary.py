@@ -76,6 +76,19 @@ def full_lattice_density(dim, dx, h, alpha):
     return float(sum(w(ri, h, alpha) for ri in r))
 
 
+def interior_diagonal(dim, dx, h, alpha, eta2):
+    """sum_j V^2 F_ij over a full lattice: the PPE diagonal of an interior particle."""
+    from .operators import brookshaw_factor
+
+    m = int(np.ceil(2.0 * h / dx)) + 1
+    ax = np.arange(-m, m + 1) * dx
+    grid = np.stack(np.meshgrid(*([ax] * dim), indexing="ij"), -1).reshape(-1, dim)
+    r = np.sqrt((grid ** 2).sum(1))
+    r = r[(r > 0) & (r < 2.0 * h)]
+    vol = dx ** dim
+    return float(vol * vol * sum(brookshaw_factor(ri, h, alpha, eta2) for ri in r))
+
+
 def classify(kind, density, asymmetry, n0, beta, gamma, indptr, indices, kind_all):
     """Row code per owned particle: 0 = PPE unknown, DIRICHLET (surface) or EXCLUDED.
 

@@ -106,6 +106,7 @@ class Physics:
 class Solver:
     rtol: float = 1.0e-8              # PPE relative residual tolerance (-ksp_rtol)
     max_it: int = 500                 # PPE iteration limit (-ksp_max_it)
+    pc_reuse: int = 10                # reuse the preconditioner for up to this many steps (0 = rebuild each step)
     petsc_options: dict = field(default_factory=dict)   # further PETSc defaults, e.g. {pc_hypre_boomeramg_strong_threshold: 0.5}
 
 
@@ -182,6 +183,7 @@ class Probes:
     gauges: tuple[Gauge, ...] = ()
     pressure: tuple[PressureProbe, ...] = ()
     interval: float = 0.01            # probe CSV interval [s]
+    wall_gauges: tuple[float, ...] = ()   # x of the two wall-elevation gauges; default dx/2 and L - dx/2
 
 
 @dataclass(frozen=True)
@@ -258,6 +260,8 @@ class Case:
             raise ConfigError("physics.cfl", f"{self.physics.cfl} must be > 0")
         if not 0 < self.solver.rtol < 1:
             raise ConfigError("solver.rtol", f"{self.solver.rtol} must lie in (0, 1)")
+        if self.solver.pc_reuse < 0:
+            raise ConfigError("solver.pc_reuse", f"{self.solver.pc_reuse} must be >= 0")
         if self.solver.max_it < 1:
             raise ConfigError("solver.max_it", f"{self.solver.max_it} must be >= 1")
         for k, v in self.solver.petsc_options.items():
@@ -275,6 +279,9 @@ class Case:
         for k, pr in enumerate(self.probes.pressure):
             if len(pr.at) != self.dim:
                 raise ConfigError(f"probes.pressure[{k}].at", f"needs {self.dim} coordinates, got {len(pr.at)}")
+        wg = self.probes.wall_gauges
+        if wg and (len(wg) != 2 or not all(0 <= v <= self.tank.size[0] for v in wg)):
+            raise ConfigError("probes.wall_gauges", f"{list(wg)} must be two x positions inside the tank")
         if not self.probes.interval > 0:
             raise ConfigError("probes.interval", f"{self.probes.interval} must be > 0")
         for name in ("elevation_interval", "progress_interval"):

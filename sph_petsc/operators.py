@@ -392,33 +392,21 @@ def laplacian(x, f, n_rows, indptr, indices, h, alpha, vol, eta2):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, vol, eta2):
-    """Local CSR (global column numbers) of A p' = b, A = -V_i lap, symmetric positive definite.
-
-    ``row[j]`` is the global PPE unknown number of local particle j, -1 for a Dirichlet
-    particle (free surface: p' = ``dirichlet[j]``) and -2 for a particle outside the
-    system (a wall particle with no fluid neighbour), which contributes nothing (zero flux).
-    For an unknown row i with pair weight a_ij = V_i V_j F_ij:
-
-        A_ii = sum_{j unknown or Dirichlet} a_ij,   A_ij = -a_ij  (j unknown),
-        b_i  = V_i rhs_source_i + sum_{j Dirichlet} a_ij dirichlet_j.
-
-    a_ij = a_ji bit for bit (it depends on |r_ij| and the product V_i V_j only), so A is
-    symmetric across ranks; every row with a Dirichlet neighbour is strictly diagonally
-    dominant, which makes A positive definite on every component that touches the surface.
-    The diagonal is stored first in each row.  A wall row couples to fluid particles only
-    (no wall-wall pairs): it is the symmetric, implicit form of a wall pressure
-    extrapolated from the fluid, see :func:`wall_rhs`.
-    """
+def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, vol, eta2):
+    """The kernel of :func:`ppe_rows` (see there)."""
     dim = x.shape[1]
+    full = fixed_diag > 0.0
     n_unknown = 0
     for i in range(n_rows):
-        if row[i] >= 0:
+        if row[i] >= 0 or full:
             n_unknown += 1
     indptr_a = np.zeros(n_unknown + 1, dtype=np.int64)
     r_i = 0
     for i in range(n_rows):
         if row[i] < 0:
+            if full:
+                indptr_a[r_i + 1] = indptr_a[r_i] + 1
+                r_i += 1
             continue
         m = 1
         for k in range(indptr[i], indptr[i + 1]):
@@ -432,10 +420,15 @@ def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, al
     rhs = np.empty(n_unknown)
     r_i = 0
     for i in range(n_rows):
-        if row[i] < 0:
-            continue
         base = indptr_a[r_i]
-        cols[base] = row[i]
+        if row[i] < 0:
+            if full:   # a prescribed value as an identity row scaled like the others
+                cols[base] = own_num[i]
+                vals[base] = fixed_diag
+                rhs[r_i] = fixed_diag * dirichlet[i]
+                r_i += 1
+            continue
+        cols[base] = own_num[i]
         diag = 0.0
         b = vol * rhs_source[i]
         m = 1
@@ -456,3 +449,33 @@ def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, al
         rhs[r_i] = b
         r_i += 1
     return indptr_a, cols, vals, rhs
+
+def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, vol, eta2,
+             own_num=None, fixed_diag=0.0):
+    """Local CSR (global column numbers) of A p' = b, A = -V_i lap, symmetric positive definite.
+
+    ``row[j]`` is the global PPE unknown number of local particle j, -1 for a Dirichlet
+    particle (free surface: p' = ``dirichlet[j]``) and -2 for a particle outside the
+    system (a wall particle with no fluid neighbour), which contributes nothing (zero flux).
+    For an unknown row i with pair weight a_ij = V_i V_j F_ij:
+
+        A_ii = sum_{j unknown or Dirichlet} a_ij,   A_ij = -a_ij  (j unknown),
+        b_i  = V_i rhs_source_i + sum_{j Dirichlet} a_ij dirichlet_j.
+
+    a_ij = a_ji bit for bit (it depends on |r_ij| and the product V_i V_j only), so A is
+    symmetric across ranks; every row with a Dirichlet neighbour is strictly diagonally
+    dominant, which makes A positive definite on every component that touches the surface.
+    The diagonal is stored first in each row.
+
+    With ``fixed_diag`` > 0 every owned particle gets a row, numbered ``own_num[i]``: a
+    Dirichlet or excluded particle the identity row ``fixed_diag * p'_i = fixed_diag *
+    dirichlet[i]`` (still symmetric positive definite, and decoupled from the rest).  The
+    system then has one row per owned particle, so its size changes only when particles
+    migrate, and a preconditioner can be reused from step to step.  A wall row couples to fluid particles only
+    (no wall-wall pairs): it is the symmetric, implicit form of a wall pressure
+    extrapolated from the fluid, see :func:`wall_rhs`.
+    """
+    if own_num is None:
+        own_num = row[:n_rows]
+    return _ppe_rows(x, kind, row, own_num, float(fixed_diag), dirichlet, rhs_source, n_rows, indptr, indices,
+                     h, alpha, vol, eta2)

@@ -46,8 +46,13 @@ _REASONS = {getattr(PETSc.KSP.ConvergedReason, k): k for k in dir(PETSc.KSP.Conv
 class PPESolver:
     """Assemble and solve A x = b each step with one persistent KSP."""
 
-    def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None):
+    def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0):
         self.comm = comm
+        self.pc_reuse = pc_reuse
+        self._since_setup = 0
+        self._its_fresh = None
+        self._its_last = 0
+        self.setups = 0
         defaults = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
         defaults.update(petsc_options or {})
         set_default_options(defaults)
@@ -80,13 +85,25 @@ class PPESolver:
         b = A.createVecLeft()
         x = A.createVecRight()
         b.array[:] = rhs
-        if A.getSizes() != self._last_sizes:
+        layout = tuple(A.getOwnershipRanges())   # the same on every rank, so the choice is collective
+        rebuild = True
+        if layout != self._last_sizes:
             self.ksp.reset()  # PETSc cannot change the sizes of a set-up KSP; options are kept
-            self._last_sizes = A.getSizes()
+            self._last_sizes = layout
+        elif self.pc_reuse > 0 and self._its_fresh is not None:
+            # keep the preconditioner for pc_reuse steps, unless it has become much worse
+            rebuild = (self._since_setup >= self.pc_reuse
+                       or self._its_last > max(2 * self._its_fresh, self._its_fresh + 4))
         self.ksp.setOperators(A)
+        self.ksp.getPC().setReusePreconditioner(not rebuild)
         self.ksp.solve(b, x)
         reason = self.ksp.getConvergedReason()
         its = self.ksp.getIterationNumber()
+        if rebuild:
+            self._its_fresh, self._since_setup = its, 0
+            self.setups += 1
+        self._since_setup += 1
+        self._its_last = its
         sol = x.array.copy()
         b.destroy()
         x.destroy()

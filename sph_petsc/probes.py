@@ -4,8 +4,35 @@ from __future__ import annotations
 
 import numpy as np
 from mpi4py import MPI
+from numba import njit
 
+from .kernels import w
 from .operators import FLUID
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _line_sums(dz, nz, xg, yg, x, mask, h, alpha):
+    """c_k = sum_j W(|p_k - x_j|) over the particles with mask_j, for the samples
+    p_k = (xg, (yg,) k dz), k < nz, of a vertical gauge line: each particle visits only the
+    samples within its support."""
+    dim = x.shape[1]
+    c = np.zeros(nz)
+    support = 2.0 * h
+    for j in range(x.shape[0]):
+        if not mask[j]:
+            continue
+        dh2 = (x[j, 0] - xg) ** 2
+        if dim == 3:
+            dh2 += (x[j, 1] - yg) ** 2
+        if dh2 >= support * support:
+            continue
+        zj = x[j, dim - 1]
+        k0 = max(0, int(np.ceil((zj - support) / dz)))
+        k1 = min(nz - 1, int(np.floor((zj + support) / dz)))
+        for k in range(k0, k1 + 1):
+            dzk = k * dz - zj
+            c[k] += w(np.sqrt(dh2 + dzk * dzk), h, alpha)
+    return c
 
 
 def _w_array(r, h, alpha):
@@ -81,12 +108,13 @@ class Gauges:
         n = parts.n_owned
         fluid = parts.kind[:n] == FLUID
         x, p = parts.x[:n], parts.p[:n]
-        xf, pf, xw = x[fluid], p[fluid], x[~fluid]
+        xf, pf = x[fluid], p[fluid]
         sums = []
+        dz, nz = self.z[1] - self.z[0], len(self.z)
         for line in self.lines:
-            cf, _ = _kernel_sums(line, xf, pf, self.h, self.alpha)
-            cw, _ = _kernel_sums(line, xw, np.zeros(len(xw)), self.h, self.alpha)
-            sums += [self.vol * cf, self.vol * cw]
+            xg, yg = line[0, 0], line[0, 1] if self.dim == 3 else 0.0
+            sums += [self.vol * _line_sums(dz, nz, xg, yg, x, fluid, self.h, self.alpha),
+                     self.vol * _line_sums(dz, nz, xg, yg, x, ~fluid, self.h, self.alpha)]
         if len(self.points):
             s0, s1 = _kernel_sums(self.points, xf, pf, self.h, self.alpha)
             sums += [s0, s1]
@@ -127,7 +155,8 @@ class Gauges:
 
 class WallElevation(Gauges):
     """Free-surface elevation above still water at the two end walls: the wave gauges of
-    :class:`Gauges` on the first fluid column, x = dx/2 and x = L - dx/2 (mid-width in 3D).
+    :class:`Gauges` on the first fluid column, x = dx/2 and x = L - dx/2 (mid-width in 3D),
+    or at ``probes.wall_gauges`` (the face of a structure mounted on the end wall).
 
     (Until 2026-12 this was the top of the highest fluid particle within 2 dx of the wall,
     which spray climbing the wall inflated; the gauge ignores spray above the water.)
@@ -137,5 +166,5 @@ class WallElevation(Gauges):
         from .config import Gauge
 
         dx, length = case.particles.spacing, case.tank.size[0]
-        super().__init__(case, gauges=[Gauge(0.5 * dx, name="left"), Gauge(length - 0.5 * dx, name="right")],
-                         pressure=[])
+        xl, xr = case.probes.wall_gauges or (0.5 * dx, length - 0.5 * dx)
+        super().__init__(case, gauges=[Gauge(xl, name="left"), Gauge(xr, name="right")], pressure=[])

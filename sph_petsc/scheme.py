@@ -60,6 +60,11 @@ class SMACScheme:
         self.shift = case.physics.shifting
         self.w_dx = w(self.dx, self.h, self.alpha)
         self.neighbours = NeighbourSearch(self.support)
+        # with a reused preconditioner the PPE keeps one row per owned particle, so that its
+        # size changes only when particles migrate (see operators.ppe_rows)
+        self.full_layout = case.solver.pc_reuse > 0
+        self.fixed_diag = boundary.interior_diagonal(self.dim, self.dx, self.h, self.alpha, self.eta2) \
+            if self.full_layout else 0.0
 
     def body_force(self, t):
         f = np.zeros(self.dim)
@@ -97,11 +102,17 @@ class SMACScheme:
             u_star = parts.u.copy()
             u_star[:n][fluid] += dt * acc[fluid]
             unknown = code == 0
-            n_unknown = int(unknown.sum())
-            offset = self.comm.exscan(n_unknown) or 0
+            if self.full_layout:   # one PPE row per owned particle (identity rows for prescribed ones)
+                offset = self.comm.exscan(n) or 0
+                own_num = offset + np.arange(n, dtype=np.int64)
+            else:                  # unknowns only
+                n_unknown = int(unknown.sum())
+                offset = self.comm.exscan(n_unknown) or 0
+                own_num = np.full(n, -1, dtype=np.int64)
+                own_num[unknown] = offset + np.arange(n_unknown)
             row = np.empty(parts.n_total, dtype=np.float64)
             row[:n] = code
-            row[:n][unknown] = offset + np.arange(n_unknown)
+            row[:n][unknown] = own_num[unknown]
         with ph("halo"):
             decomp.update_ghosts(u_star, row)
         with ph("operators"):
@@ -115,14 +126,17 @@ class SMACScheme:
             dirichlet = -parts.p
         with ph("ppe_assembly"):
             a_ptr, a_cols, a_vals, rhs = op.ppe_rows(x, kind, row, dirichlet, source, n, indptr, indices,
-                                                     h, alpha, vol, eta2)
+                                                     h, alpha, vol, eta2, own_num, self.fixed_diag)
             self.ppe.assemble(a_ptr, a_cols, a_vals)
         with ph("ppe_solve"):
             sol, its = self.ppe.solve(rhs)
         with ph("operators"):
             p_prime = np.zeros(parts.n_total)
             own = p_prime[:n]
-            own[unknown] = sol
+            if self.full_layout:
+                own[:] = sol
+            else:
+                own[unknown] = sol
             own[~unknown] = -parts.p[:n][~unknown]   # p_{n+1} = 0 on the surface and outside the system
         with ph("halo"):
             decomp.update_ghosts(p_prime)
@@ -165,5 +179,6 @@ class SMACScheme:
         op.wall_contact(parts.x, parts.u.copy(), parts.kind, n, indptr, indices, 0.0)
         op.fluid_contact(parts.x, parts.u, parts.kind, n, indptr, indices, 0.0, 0.2)
         row = np.full(parts.n_total, -2, dtype=np.int64)
-        op.ppe_rows(parts.x, parts.kind, row, parts.p, np.zeros(n), *args, self.vol, self.eta2)
+        op.ppe_rows(parts.x, parts.kind, row, parts.p, np.zeros(n), *args, self.vol, self.eta2,
+                    np.arange(n, dtype=np.int64), 1.0)
         self.comm.Barrier()

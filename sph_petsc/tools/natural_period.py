@@ -1,15 +1,15 @@
 """Natural period and damping ratio of a tank configuration from a free-decay run.
 
-    python -m sph_petsc.tools.natural_period CASE.yaml [--periods 4] [--amplitude 0.005]
+    python -m sph_petsc.tools.natural_period CASE.yaml [--periods 4] [--amplitude 0.01]
                                              [--out DIR] [--set key=value ...] [PETSc options]
     mpirun -n 2 python -m sph_petsc.tools.natural_period ...     (any rank count)
 
 The case runs without tank motion, started with the velocity field of the linear first
 mode of the bare tank (``initial.velocity: standing_wave``; with structures this is not
 their mode, but it excites mainly the first one), for ``--periods`` linear periods.  The
-first-mode period is the mean spacing of the up-crossings of the left-wall elevation
-(linear interpolation between samples), the damping ratio zeta follows from the mean
-logarithmic decrement delta of successive crests, zeta = delta / sqrt(4 pi^2 + delta^2).
+signal is the difference of the left- and right-wall elevations (the first mode is
+antisymmetric, so this doubles it and cancels the symmetric modes); the period and the
+damping ratio come from a least-squares fit of a damped sinusoid to it (:func:`extract`).
 The result is printed and written to ``DIR/natural_period.json``.
 """
 
@@ -31,30 +31,51 @@ def up_crossings(t, s):
     return t[k] - s[k] * (t[k + 1] - t[k]) / (s[k + 1] - s[k])
 
 
-def extract(t, s, skip=0.0):
-    """(period, damping ratio, cycles) of a decaying oscillation s(t) about its mean.
+def _lsq(t, s, omega, zeta):
+    """Best (c, a, b) and residual of s ~ c + exp(-zeta omega t)(a sin wd t + b cos wd t)."""
+    wd = omega * math.sqrt(max(1.0 - zeta * zeta, 1e-12))
+    env = np.exp(-zeta * omega * t)
+    m = np.column_stack([np.ones_like(t), env * np.sin(wd * t), env * np.cos(wd * t)])
+    coef, *_ = np.linalg.lstsq(m, s, rcond=None)
+    r = s - m @ coef
+    return coef, float(r @ r)
 
-    The mean is taken over whole cycles; ``skip`` drops the start of the record.  Needs
-    at least two up-crossings; the damping ratio is NaN with fewer than two full cycles.
+
+def extract(t, s, skip=0.0):
+    """(period, damping ratio, cycles) of a damped oscillation s(t).
+
+    Fits s = c + exp(-zeta w t)(a sin w_d t + b cos w_d t), w_d = w sqrt(1 - zeta^2), by
+    least squares: linear in (c, a, b), a grid search then a refinement in (w, zeta), started
+    from the up-crossing period.  The period is 2 pi / w_d.  A fit uses the whole record, so
+    it is far less sensitive to particle-scale noise on the signal than single crossings.
+    ``skip`` drops the start of the record.
     """
     t, s = np.asarray(t, float), np.asarray(s, float)
     keep = t >= skip
-    t, s = t[keep], s[keep]
+    t, s = t[keep] - t[keep][0], s[keep]
     c = up_crossings(t, s - s.mean())
-    if len(c) >= 2:                       # re-centre on whole cycles, then find the crossings again
-        m = (t >= c[0]) & (t <= c[-1])
-        c = up_crossings(t, s - s[m].mean())
     if len(c) < 2:
         raise ValueError("the signal has fewer than two up-crossings: no period can be measured")
-    period = float(np.mean(np.diff(c)))
-    crests = [s[(t >= a) & (t < b)].max() for a, b in zip(c[:-1], c[1:])]
-    crests = np.array(crests) - s[(t >= c[0]) & (t <= c[-1])].mean()
-    if len(crests) >= 2 and np.all(crests > 0):
-        delta = float(np.mean(np.log(crests[:-1] / crests[1:])))
-        zeta = delta / math.sqrt(4 * math.pi ** 2 + delta ** 2)
-    else:
-        zeta = float("nan")
-    return period, zeta, len(c) - 1
+    w0 = 2 * math.pi / float(np.mean(np.diff(c)))
+    best = (np.inf, w0, 0.0)
+    for w in w0 * np.linspace(0.8, 1.2, 81):
+        for z in np.linspace(0.0, 0.2, 41):
+            res = _lsq(t, s, w, z)[1]
+            if res < best[0]:
+                best = (res, w, z)
+    _, w, z = best
+    dw, dz = 0.005 * w0, 0.005
+    for _ in range(40):                 # pattern search refinement
+        improved = False
+        for cw, cz in ((dw, 0), (-dw, 0), (0, dz), (0, -dz)):
+            zz = min(max(z + cz, 0.0), 0.5)
+            res = _lsq(t, s, w + cw, zz)[1]
+            if res < best[0]:
+                best, w, z, improved = (res, w + cw, zz), w + cw, zz, True
+        if not improved:
+            dw, dz = dw / 2, dz / 2
+    period = 2 * math.pi / (w * math.sqrt(1 - z * z))
+    return period, z, int(t[-1] / period)
 
 
 def main(argv=None):
@@ -65,7 +86,7 @@ def main(argv=None):
     ap = cli._Parser(prog="natural_period", description=__doc__.split("\n\n")[0])
     ap.add_argument("case")
     ap.add_argument("--periods", type=float, default=4.0, help="run length in linear periods (default 4)")
-    ap.add_argument("--amplitude", type=float, default=0.005, help="initial mode amplitude [m] (default 0.005)")
+    ap.add_argument("--amplitude", type=float, default=0.01, help="initial mode amplitude [m] (default 0.01)")
     ap.add_argument("--out", help="output directory (default runs/<case>_decay)")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     args, rest = ap.parse_known_args(argv)
@@ -97,18 +118,17 @@ def main(argv=None):
         return cli._fail(f"natural_period: run stopped: {e}", cli.EXIT_RUN_FAILED)
     if comm.Get_rank() == 0:
         data = np.loadtxt(os.path.join(out, "wall_elevation.csv"), delimiter=",", skiprows=1)
-        res = {"case": case.name, "linear_period_bare_tank": t_lin, "ranks": comm.Get_size()}
-        for col, side in ((1, "left"), (2, "right")):
-            try:
-                period, zeta, cycles = extract(data[:, 0], data[:, col])
-            except ValueError as e:
-                return cli._fail(f"natural_period: {side} wall: {e}", cli.EXIT_RUN_FAILED)
-            res[side] = {"period": period, "damping_ratio": zeta, "cycles": cycles}
+        res = {"case": case.name, "linear_period_bare_tank": t_lin, "ranks": comm.Get_size(),
+               "amplitude": args.amplitude, "periods": args.periods}
+        try:
+            period, zeta, cycles = extract(data[:, 0], data[:, 1] - data[:, 2])
+        except ValueError as e:
+            return cli._fail(f"natural_period: {e}", cli.EXIT_RUN_FAILED)
+        res.update(period=period, damping_ratio=zeta, cycles=cycles)
         with open(os.path.join(out, "natural_period.json"), "w") as fh:
             json.dump(res, fh, indent=1)
-        print(f"{case.name}: first-mode period {res['left']['period']:.4f} s (left wall), "
-              f"{res['right']['period']:.4f} s (right wall); damping ratio {res['left']['damping_ratio']:.4f} / "
-              f"{res['right']['damping_ratio']:.4f}; bare-tank linear theory {t_lin:.4f} s; in {out}")
+        print(f"{case.name}: first-mode period {period:.4f} s, damping ratio {zeta:.4f} "
+              f"({cycles} cycles; bare-tank linear theory {t_lin:.4f} s); in {out}")
     return 0
 
 
