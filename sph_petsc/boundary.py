@@ -14,7 +14,11 @@ Free surface
       row, 0 inside.  Unlike the kernel sum it *grows* under compression, so a squeezed
       particle at the meniscus stays a surface particle; that is what kept the corner at
       the wall stable.  (The same idea as the normal-vector tests of Lee et al. 2008 and
-      Marrone et al. 2010, in its simplest form.)
+      Marrone et al. 2010, in its simplest form.)  It counts only where the kernel sum is
+      also below ``beta_asym`` n_0 (0.97): in violent sloshing a disordered interior
+      particle can pass gamma with a full support, and without that guard such particles
+      became p = 0 "bubbles" inside the water that grew until the run failed (box-baffle
+      case, 6.0 s; with it the case ran past 7 s).
 
     Surface particles get the Dirichlet condition p_{n+1} = 0, i.e. p' = -p_n.
 
@@ -89,14 +93,14 @@ def interior_diagonal(dim, dx, h, alpha, eta2):
     return float(vol * vol * sum(brookshaw_factor(ri, h, alpha, eta2) for ri in r))
 
 
-def classify(kind, density, asymmetry, n0, beta, gamma, indptr, indices, kind_all):
+def classify(kind, density, asymmetry, n0, beta, gamma, indptr, indices, kind_all, beta_asym=0.97):
     """Row code per owned particle: 0 = PPE unknown, DIRICHLET (surface) or EXCLUDED.
 
     ``density`` and ``asymmetry`` are the indicators of the owned rows, ``kind_all`` the
     kind of every local particle (owned and ghost).  Walls without a fluid neighbour are
     EXCLUDED; fluid particles failing either surface test are DIRICHLET.
     """
-    surface = (kind == FLUID) & ((density < beta * n0) | (asymmetry > gamma))
+    surface = (kind == FLUID) & ((density < beta * n0) | ((asymmetry > gamma) & (density < beta_asym * n0)))
     code = np.where(surface, DIRICHLET, 0).astype(np.int64)
     walls = np.nonzero(kind == WALL)[0]
     if walls.size:

@@ -94,6 +94,7 @@ class Physics:
     viscosity: bool = True            # laminar viscous term (Morris et al. 1997)
     free_surface_threshold: float = 0.9   # surface if kernel sum < threshold * full-lattice value
     free_surface_asymmetry: float = 0.2   # ... or if h |sum V grad W| > this
+    free_surface_asymmetry_density: float = 0.97   # ... and the kernel sum is below this * full-lattice value
     wall_contact: float = 0.9         # contact guard radius / dx (0 = off), see operators.wall_contact
     fluid_contact: float = 0.8        # fluid-fluid collision radius / dx (0 = off), see operators.fluid_contact
     restitution: float = 0.2          # restitution coefficient of the fluid-fluid collision
@@ -107,6 +108,7 @@ class Solver:
     rtol: float = 1.0e-8              # PPE relative residual tolerance (-ksp_rtol)
     max_it: int = 500                 # PPE iteration limit (-ksp_max_it)
     pc_reuse: int = 10                # reuse the preconditioner for up to this many steps (0 = rebuild each step)
+    initial_guess: Literal["zero", "previous"] = "zero"   # PPE initial guess: zero, or the previous step's p'
     petsc_options: dict = field(default_factory=dict)   # further PETSc defaults, e.g. {pc_hypre_boomeramg_strong_threshold: 0.5}
 
 
@@ -244,6 +246,9 @@ class Case:
                 raise ConfigError("initial.mode", f"{self.initial.mode} must be >= 1")
         if not 0 < self.physics.free_surface_threshold < 1:
             raise ConfigError("physics.free_surface_threshold", f"{self.physics.free_surface_threshold} must lie in (0, 1)")
+        if not 0 < self.physics.free_surface_asymmetry_density <= 2:
+            raise ConfigError("physics.free_surface_asymmetry_density",
+                              f"{self.physics.free_surface_asymmetry_density} must lie in (0, 2]")
         if not self.physics.free_surface_asymmetry > 0:
             raise ConfigError("physics.free_surface_asymmetry", f"{self.physics.free_surface_asymmetry} must be > 0")
         if not 0 <= self.physics.wall_contact < 1:

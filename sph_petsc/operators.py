@@ -40,34 +40,43 @@ def brookshaw_factor(r, h, alpha, eta2):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol, w_dx):
-    """Kernel sum n_i = W(0) + sum_j W_ij, concentration gradient grad C_i =
-    sum_j V_j grad_i W_ij, and support asymmetry s_i = h |grad C_i|.
+def _pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2):
+    m = indptr[n_rows]
+    wk = np.empty(m)
+    gk = np.empty(m)
+    fk = np.empty(m)
+    for i in range(n_rows):
+        for k in range(indptr[i], indptr[i + 1]):
+            r = np.sqrt(_dist2(x, i, indices[k]))
+            wk[k] = w(r, h, alpha)
+            d = dwdr(r, h, alpha)
+            gk[k] = vol * d / r
+            fk[k] = vol * (-2.0 * r * d / (r * r + eta2))
+    return wk, gk, fk
 
-    All sum over fluid and wall neighbours; :func:`sph_petsc.boundary.classify` uses n and
-    s to find the free surface.  In a full lattice s_i = 0; with a half-empty support
-    s_i ~ 0.56 (h = 1.2 dx), growing under compression.  The returned grad C, for the
-    shifting, carries the anti-clustering factor of Lind et al. (2012, eq. 22),
-    1 + 0.2 (W_ij / W(dx))^4 (``w_dx`` = W(dx)), which separates particle pairs that come
-    much closer than dx.
-    """
+
+def pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2):
+    """Per-pair kernel values, computed once per step and read by every operator below:
+    (W_ij, V_j W'(r)/r, V_j F_ij), each an array over the neighbour CSR entries."""
+    return _pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _surface_indicators(x, n_rows, indptr, indices, wk, gk, w0, h, w_dx):
     dim = x.shape[1]
     dens = np.empty(n_rows)
     asym = np.empty(n_rows)
     grad_c = np.zeros((n_rows, dim))
     gs = np.zeros(dim)
     for i in range(n_rows):
-        s = w(0.0, h, alpha)
+        s = w0
         g = grad_c[i]
         gs[:] = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            r2 = _dist2(x, i, j)
-            r = np.sqrt(r2)
-            wij = w(r, h, alpha)
-            s += wij
-            f = vol * dwdr(r, h, alpha) / r
-            q = wij / w_dx
+            s += wk[k]
+            f = gk[k]
+            q = wk[k] / w_dx
             fc = f * (1.0 + 0.2 * q * q * q * q)
             for d in range(dim):
                 t = x[i, d] - x[j, d]
@@ -78,8 +87,44 @@ def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol, w_dx):
     return dens, asym, grad_c
 
 
+def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol, w_dx, pairs=None):
+    """Kernel sum n_i = W(0) + sum_j W_ij, concentration gradient grad C_i =
+    sum_j V_j grad_i W_ij, and support asymmetry s_i = h |grad C_i|.
+
+    All sum over fluid and wall neighbours; :func:`sph_petsc.boundary.classify` uses n and
+    s to find the free surface.  In a full lattice s_i = 0; with a half-empty support
+    s_i ~ 0.56 (h = 1.2 dx), growing under compression.  The returned grad C, for the
+    shifting, carries the anti-clustering factor of Lind et al. (2012, eq. 22),
+    1 + 0.2 (W_ij / W(dx))^4 (``w_dx`` = W(dx)), which separates particle pairs that come
+    much closer than dx.  ``pairs`` is the step's :func:`pair_cache` (computed if None).
+    """
+    wk, gk, _ = pairs if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, 0.0)
+    return _surface_indicators(x, n_rows, indptr, indices, wk, gk, w(0.0, h, alpha), h, w_dx)
+
+
 @njit(cache=True, fastmath=True, error_model="numpy")
-def pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, h, alpha, vol, rho):
+def _pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, gk, rho):
+    dim = x.shape[1]
+    out = np.zeros((n_rows, dim))
+    g = np.zeros(dim)
+    for i in range(n_rows):
+        if kind[i] != FLUID:
+            continue
+        g[:] = 0.0   # sum_j V_j (p_j - p_i) grad_i W_ij, then L_i times it once
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            f = (p[j] - p[i]) * gk[k]
+            for d in range(dim):
+                g[d] += f * (x[i, d] - x[j, d])
+        for a in range(dim):
+            acc = 0.0
+            for c in range(dim):
+                acc += lmat[i, a, c] * g[c]
+            out[i, a] = -acc / rho
+    return out
+
+
+def pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, h, alpha, vol, rho, pairs=None):
     """-(1/rho) grad p_i by the kernel-corrected difference form (Bonet & Lok 1999):
 
         -(1/rho) grad p_i = -(1/rho) sum_j V_j (p_j - p_i) L_i grad_i W_ij,
@@ -92,30 +137,26 @@ def pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, h, alpha, v
     the measurement), so particles near the surface blew up within 0.5 s of still water.
     ``lmat`` is from :func:`kernel_correction`.  Evaluated on fluid rows only.
     """
-    dim = x.shape[1]
-    out = np.zeros((n_rows, dim))
-    g = np.zeros(dim)
-    for i in range(n_rows):
-        if kind[i] != FLUID:
-            continue
-        g[:] = 0.0   # sum_j V_j (p_j - p_i) grad_i W_ij, then L_i times it once
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            r2 = _dist2(x, i, j)
-            r = np.sqrt(r2)
-            f = vol * (p[j] - p[i]) * dwdr(r, h, alpha) / r
-            for d in range(dim):
-                g[d] += f * (x[i, d] - x[j, d])
-        for a in range(dim):
-            acc = 0.0
-            for c in range(dim):
-                acc += lmat[i, a, c] * g[c]
-            out[i, a] = -acc / rho
-    return out
+    gk = pairs[1] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, 0.0)[1]
+    return _pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, gk, rho)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def viscous_acceleration(x, u, kind, n_rows, indptr, indices, h, alpha, vol, nu, eta2):
+def _viscous_acceleration(u, kind, n_rows, indptr, indices, fk, nu):
+    dim = u.shape[1]
+    out = np.zeros((n_rows, dim))
+    for i in range(n_rows):
+        if kind[i] != FLUID:
+            continue
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            f = nu * fk[k]
+            for d in range(dim):
+                out[i, d] += f * (u[j, d] - u[i, d])
+    return out
+
+
+def viscous_acceleration(x, u, kind, n_rows, indptr, indices, h, alpha, vol, nu, eta2, pairs=None):
     """nu lap u_i by the laminar form of Morris, Fox & Zhu (1997):
 
         nu lap u_i = sum_j V_j nu F_ij (u_j - u_i),   F_ij from :func:`brookshaw_factor`.
@@ -123,18 +164,8 @@ def viscous_acceleration(x, u, kind, n_rows, indptr, indices, h, alpha, vol, nu,
     The physical kinematic viscosity enters directly; no artificial viscosity (seed eq. 9,
     DESIGN).  Wall particles carry the wall velocity, which gives a no-slip wall.
     """
-    dim = x.shape[1]
-    out = np.zeros((n_rows, dim))
-    for i in range(n_rows):
-        if kind[i] != FLUID:
-            continue
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            r2 = _dist2(x, i, j)
-            f = vol * nu * brookshaw_factor(np.sqrt(r2), h, alpha, eta2)
-            for d in range(dim):
-                out[i, d] += f * (u[j, d] - u[i, d])
-    return out
+    fk = pairs[2] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)[2]
+    return _viscous_acceleration(u, kind, n_rows, indptr, indices, fk, nu)
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
@@ -167,13 +198,7 @@ def _inverse_or_identity(b, out):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def kernel_correction(x, n_rows, indptr, indices, h, alpha, vol):
-    """L_i = B_i^-1,  B_i = sum_j V_j grad_i W_ij (x) (x_j - x_i)  (Bonet & Lok 1999).
-
-    With L_i the corrected gradient sum_j V_j (f_j - f_i) L_i grad_i W_ij is exact for
-    linear f.  Where B_i is near-singular (|det| < 1e-3, a particle with few neighbours)
-    L_i = I, the plain difference form.  Returns an (n_rows, D, D) array.
-    """
+def _kernel_correction(x, n_rows, indptr, indices, gk):
     dim = x.shape[1]
     out = np.empty((n_rows, dim, dim))
     b = np.zeros((dim, dim))
@@ -181,9 +206,7 @@ def kernel_correction(x, n_rows, indptr, indices, h, alpha, vol):
         b[:] = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            r2 = _dist2(x, i, j)
-            r = np.sqrt(r2)
-            f = vol * dwdr(r, h, alpha) / r
+            f = gk[k]
             for a in range(dim):
                 for c in range(dim):
                     b[a, c] += f * (x[i, a] - x[j, a]) * (x[j, c] - x[i, c])
@@ -191,17 +214,19 @@ def kernel_correction(x, n_rows, indptr, indices, h, alpha, vol):
     return out
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
-def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol):
-    """Kernel-corrected divergence, exact for linear fields:
+def kernel_correction(x, n_rows, indptr, indices, h, alpha, vol, pairs=None):
+    """L_i = B_i^-1,  B_i = sum_j V_j grad_i W_ij (x) (x_j - x_i)  (Bonet & Lok 1999).
 
-        div u_i = sum_j V_j (u_j - u_i) . (L_i grad_i W_ij).
-
-    The seed's eq. (16) as printed is a gradient-type symmetric form; this one is
-    consistent in the interior and next to walls and the free surface, and uses the same
-    L_i as the pressure gradient, so that div(grad) matches the PPE Laplacian for smooth
-    fields.  ``lmat`` from :func:`kernel_correction`.
+    With L_i the corrected gradient sum_j V_j (f_j - f_i) L_i grad_i W_ij is exact for
+    linear f.  Where B_i is near-singular (|det| < 1e-3, a particle with few neighbours)
+    L_i = I, the plain difference form.  Returns an (n_rows, D, D) array.
     """
+    gk = pairs[1] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, 0.0)[1]
+    return _kernel_correction(x, n_rows, indptr, indices, gk)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _divergence(x, u, lmat, n_rows, indptr, indices, gk):
     dim = x.shape[1]
     out = np.zeros(n_rows)
     m = np.zeros((dim, dim))
@@ -209,9 +234,7 @@ def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol):
         m[:] = 0.0   # M_ac = sum_j V_j (u_j - u_i)_a (grad_i W_ij)_c;  div = sum_ac L_ac M_ac
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            r2 = _dist2(x, i, j)
-            r = np.sqrt(r2)
-            f = vol * dwdr(r, h, alpha) / r
+            f = gk[k]
             for a in range(dim):
                 du = u[j, a] - u[i, a]
                 for c in range(dim):
@@ -224,8 +247,41 @@ def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol):
     return out
 
 
+def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol, pairs=None):
+    """Kernel-corrected divergence, exact for linear fields:
+
+        div u_i = sum_j V_j (u_j - u_i) . (L_i grad_i W_ij).
+
+    The seed's eq. (16) as printed is a gradient-type symmetric form; this one is
+    consistent in the interior and next to walls and the free surface, and uses the same
+    L_i as the pressure gradient, so that div(grad) matches the PPE Laplacian for smooth
+    fields.  ``lmat`` from :func:`kernel_correction`.
+    """
+    gk = pairs[1] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, 0.0)[1]
+    return _divergence(x, u, lmat, n_rows, indptr, indices, gk)
+
+
 @njit(cache=True, fastmath=True, error_model="numpy")
-def wall_rhs(x, p, kind, n_rows, indptr, indices, h, alpha, vol, eta2, rho, force):
+def _wall_rhs(x, p, kind, n_rows, indptr, indices, fk, rho, force):
+    dim = x.shape[1]
+    out = np.zeros(n_rows)
+    for i in range(n_rows):
+        if kind[i] != WALL:
+            continue
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            if kind[j] != FLUID:
+                continue
+            fr = 0.0
+            for d in range(dim):
+                fr += force[d] * (x[i, d] - x[j, d])
+            s += fk[k] * (rho * fr - p[i] + p[j])
+        out[i] = s
+    return out
+
+
+def wall_rhs(x, p, kind, n_rows, indptr, indices, h, alpha, vol, eta2, rho, force, pairs=None):
     """Right-hand side (per unit volume) of the wall rows of the PPE.
 
     A wall particle's pressure is the weighted mean of its fluid neighbours' pressure
@@ -245,26 +301,8 @@ def wall_rhs(x, p, kind, n_rows, indptr, indices, h, alpha, vol, eta2, rho, forc
 
     Returns that sum divided by V (``ppe_rows`` multiplies by V) for wall rows, 0 else.
     """
-    dim = x.shape[1]
-    out = np.zeros(n_rows)
-    for i in range(n_rows):
-        if kind[i] != WALL:
-            continue
-        s = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            if kind[j] != FLUID:
-                continue
-            r2 = 0.0
-            fr = 0.0
-            for d in range(dim):
-                t = x[i, d] - x[j, d]
-                r2 += t * t
-                fr += force[d] * t
-            a = vol * brookshaw_factor(np.sqrt(r2), h, alpha, eta2)
-            s += a * (rho * fr - p[i] + p[j])
-        out[i] = s
-    return out
+    fk = pairs[2] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)[2]
+    return _wall_rhs(x, p, kind, n_rows, indptr, indices, fk, rho, np.asarray(force, dtype=np.float64))
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -377,22 +415,24 @@ def shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def laplacian(x, f, n_rows, indptr, indices, h, alpha, vol, eta2):
-    """lap f_i = sum_j V_j F_ij (f_j - f_i): the operator whose negative the PPE assembles."""
-    dim = x.shape[1]
+def _laplacian(f, n_rows, indptr, indices, fk):
     out = np.zeros(n_rows)
     for i in range(n_rows):
         s = 0.0
         for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            r2 = _dist2(x, i, j)
-            s += vol * brookshaw_factor(np.sqrt(r2), h, alpha, eta2) * (f[j] - f[i])
+            s += fk[k] * (f[indices[k]] - f[i])
         out[i] = s
     return out
 
 
+def laplacian(x, f, n_rows, indptr, indices, h, alpha, vol, eta2, pairs=None):
+    """lap f_i = sum_j V_j F_ij (f_j - f_i): the operator whose negative the PPE assembles."""
+    fk = pairs[2] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)[2]
+    return _laplacian(f, n_rows, indptr, indices, fk)
+
+
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, vol, eta2):
+def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, indptr, indices, fk, vol):
     """The kernel of :func:`ppe_rows` (see there)."""
     dim = x.shape[1]
     full = fixed_diag > 0.0
@@ -436,8 +476,7 @@ def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, 
             j = indices[k]
             if row[j] == -2 or (kind[i] == WALL and kind[j] == WALL):
                 continue
-            r2 = _dist2(x, i, j)
-            a = vol * vol * brookshaw_factor(np.sqrt(r2), h, alpha, eta2)
+            a = vol * fk[k]
             diag += a
             if row[j] >= 0:
                 cols[base + m] = row[j]
@@ -451,7 +490,7 @@ def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, 
     return indptr_a, cols, vals, rhs
 
 def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, vol, eta2,
-             own_num=None, fixed_diag=0.0):
+             own_num=None, fixed_diag=0.0, pairs=None):
     """Local CSR (global column numbers) of A p' = b, A = -V_i lap, symmetric positive definite.
 
     ``row[j]`` is the global PPE unknown number of local particle j, -1 for a Dirichlet
@@ -477,5 +516,6 @@ def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, al
     """
     if own_num is None:
         own_num = row[:n_rows]
+    fk = pairs[2] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)[2]
     return _ppe_rows(x, kind, row, own_num, float(fixed_diag), dirichlet, rhs_source, n_rows, indptr, indices,
-                     h, alpha, vol, eta2)
+                     fk, vol)

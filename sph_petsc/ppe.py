@@ -46,13 +46,16 @@ _REASONS = {getattr(PETSc.KSP.ConvergedReason, k): k for k in dir(PETSc.KSP.Conv
 class PPESolver:
     """Assemble and solve A x = b each step with one persistent KSP."""
 
-    def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0):
+    def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0, guess_previous=False):
         self.comm = comm
+        self.guess_previous = guess_previous
+        self._last_sol = None
         self.pc_reuse = pc_reuse
         self._since_setup = 0
         self._its_fresh = None
         self._its_last = 0
         self.setups = 0
+        self.retries = 0
         defaults = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
         defaults.update(petsc_options or {})
         set_default_options(defaults)
@@ -87,24 +90,40 @@ class PPESolver:
         b.array[:] = rhs
         layout = tuple(A.getOwnershipRanges())   # the same on every rank, so the choice is collective
         rebuild = True
-        if layout != self._last_sizes:
+        same_layout = layout == self._last_sizes
+        if not same_layout:
             self.ksp.reset()  # PETSc cannot change the sizes of a set-up KSP; options are kept
             self._last_sizes = layout
         elif self.pc_reuse > 0 and self._its_fresh is not None:
             # keep the preconditioner for pc_reuse steps, unless it has become much worse
             rebuild = (self._since_setup >= self.pc_reuse
                        or self._its_last > max(2 * self._its_fresh, self._its_fresh + 4))
+        warm = self.guess_previous and same_layout and self._last_sol is not None and len(self._last_sol) == len(rhs)
+        if warm:   # the previous step's solution, row for row (rows move only with migration)
+            x.array[:] = self._last_sol
+        self.ksp.setInitialGuessNonzero(bool(warm))
         self.ksp.setOperators(A)
         self.ksp.getPC().setReusePreconditioner(not rebuild)
         self.ksp.solve(b, x)
         reason = self.ksp.getConvergedReason()
         its = self.ksp.getIterationNumber()
+        if reason < 0 and not rebuild:
+            # a stale preconditioner can fail where a fresh one does not (a row that was an
+            # identity row is now a weakly coupled wall row): rebuild it and solve again
+            self.retries += 1
+            rebuild = True
+            x.set(0.0)
+            self.ksp.getPC().setReusePreconditioner(False)
+            self.ksp.solve(b, x)
+            reason = self.ksp.getConvergedReason()
+            its += self.ksp.getIterationNumber()
         if rebuild:
             self._its_fresh, self._since_setup = its, 0
             self.setups += 1
         self._since_setup += 1
         self._its_last = its
         sol = x.array.copy()
+        self._last_sol = sol
         b.destroy()
         x.destroy()
         if reason < 0:

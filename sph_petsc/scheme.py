@@ -78,6 +78,7 @@ class SMACScheme:
     def step(self, parts, t):
         """Advance ``parts`` (owned particles) from t to t + dt; return (parts, StepStats)."""
         ph, decomp, dt, rho = self.phases, self.decomp, self.dt, self.rho
+        case_phys = self.case.physics
         h, alpha, vol, eta2 = self.h, self.alpha, self.vol, self.eta2
         with ph("halo"):
             parts = decomp.migrate(parts)
@@ -90,14 +91,16 @@ class SMACScheme:
         with ph("operators"):
             own_kind = kind[:n]
             fluid = own_kind == op.FLUID
-            density, asym, grad_c = op.surface_indicators(x, n, indptr, indices, h, alpha, vol, self.w_dx)
+            pairs = op.pair_cache(x, n, indptr, indices, h, alpha, vol, eta2)   # kernel values, once per step
+            density, asym, grad_c = op.surface_indicators(x, n, indptr, indices, h, alpha, vol, self.w_dx, pairs)
             code = boundary.classify(own_kind, density, asym, self.n0, self.beta, self.gamma,
-                                     indptr, indices, kind)
+                                     indptr, indices, kind, case_phys.free_surface_asymmetry_density)
             surface = code == boundary.DIRICHLET
-            lmat = op.kernel_correction(x, n, indptr, indices, h, alpha, vol)
-            acc = op.pressure_acceleration(x, parts.p, kind, lmat, n, indptr, indices, h, alpha, vol, rho)
+            lmat = op.kernel_correction(x, n, indptr, indices, h, alpha, vol, pairs)
+            acc = op.pressure_acceleration(x, parts.p, kind, lmat, n, indptr, indices, h, alpha, vol, rho, pairs)
             if self.nu > 0:
-                acc += op.viscous_acceleration(x, parts.u, kind, n, indptr, indices, h, alpha, vol, self.nu, eta2)
+                acc += op.viscous_acceleration(x, parts.u, kind, n, indptr, indices, h, alpha, vol, self.nu, eta2,
+                                               pairs)
             acc[fluid] += self.body_force(t)
             u_star = parts.u.copy()
             u_star[:n][fluid] += dt * acc[fluid]
@@ -117,16 +120,16 @@ class SMACScheme:
             decomp.update_ghosts(u_star, row)
         with ph("operators"):
             row = row.astype(np.int64)
-            source = -(rho / dt) * op.divergence(x, u_star, lmat, n, indptr, indices, h, alpha, vol)
+            source = -(rho / dt) * op.divergence(x, u_star, lmat, n, indptr, indices, h, alpha, vol, pairs)
             if self.relax > 0:  # Asai et al. (2012): + alpha rho/dt^2 (n0 - n_i)/n0 in lap p'
                 source[fluid] -= self.relax * rho / dt ** 2 * (1.0 - density[fluid] / self.n0)
             walls = ~fluid
             source[walls] = op.wall_rhs(x, parts.p, kind, n, indptr, indices, h, alpha, vol, eta2, rho,
-                                        self.body_force(t + dt))[walls]
+                                        self.body_force(t + dt), pairs)[walls]
             dirichlet = -parts.p
         with ph("ppe_assembly"):
             a_ptr, a_cols, a_vals, rhs = op.ppe_rows(x, kind, row, dirichlet, source, n, indptr, indices,
-                                                     h, alpha, vol, eta2, own_num, self.fixed_diag)
+                                                     h, alpha, vol, eta2, own_num, self.fixed_diag, pairs)
             self.ppe.assemble(a_ptr, a_cols, a_vals)
         with ph("ppe_solve"):
             sol, its = self.ppe.solve(rhs)
@@ -141,7 +144,7 @@ class SMACScheme:
         with ph("halo"):
             decomp.update_ghosts(p_prime)
         with ph("operators"):
-            acc = op.pressure_acceleration(x, p_prime, kind, lmat, n, indptr, indices, h, alpha, vol, rho)
+            acc = op.pressure_acceleration(x, p_prime, kind, lmat, n, indptr, indices, h, alpha, vol, rho, pairs)
             u_new = u_star[:n]
             u_new[fluid] += dt * acc[fluid]
             if self.r_fluid > 0:
@@ -176,6 +179,7 @@ class SMACScheme:
         op.pressure_acceleration(parts.x, parts.p, parts.kind, lmat, *args, self.vol, self.rho)
         op.viscous_acceleration(parts.x, parts.u, parts.kind, *args, self.vol, 1e-6, self.eta2)
         op.divergence(parts.x, parts.u, lmat, *args, self.vol)
+        op.wall_rhs(parts.x, parts.p, parts.kind, *args, self.vol, self.eta2, self.rho, np.zeros(self.dim))
         op.wall_contact(parts.x, parts.u.copy(), parts.kind, n, indptr, indices, 0.0)
         op.fluid_contact(parts.x, parts.u, parts.kind, n, indptr, indices, 0.0, 0.2)
         row = np.full(parts.n_total, -2, dtype=np.int64)

@@ -60,7 +60,7 @@ class Simulation:
         self.n_wall = comm.allreduce(int((own != FLUID).sum()), op=MPI.SUM)
         self.phases = Phases()
         s = case.solver
-        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.pc_reuse)
+        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.pc_reuse, s.initial_guess == "previous")
         self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
         self.elevation = WallElevation(case)
         self.gauges = Gauges(case) if case.probes.gauges or case.probes.pressure else None
@@ -169,6 +169,7 @@ class Simulation:
             "max_wall_elevation_left": float(max_elev[0]), "max_wall_elevation_right": float(max_elev[1]),
             "rebalances": self.decomp.n_rebalance,
             "ppe_setups": self.ppe.setups,
+            "ppe_retries": self.ppe.retries,
             "phase_seconds": {k: phases[k] for k in PHASES},
             "config": case.to_dict(),
         })

@@ -2,6 +2,7 @@
 
     python -m sph_petsc.tools.natural_period CASE.yaml [--periods 4] [--amplitude 0.01]
                                              [--out DIR] [--set key=value ...] [PETSc options]
+    python -m sph_petsc.tools.natural_period --analyse DIR      (re-fit an existing decay run)
     mpirun -n 2 python -m sph_petsc.tools.natural_period ...     (any rank count)
 
 The case runs without tank motion, started with the velocity field of the linear first
@@ -48,6 +49,7 @@ def extract(t, s, skip=0.0):
     least squares: linear in (c, a, b), a grid search then a refinement in (w, zeta), started
     from the up-crossing period.  The period is 2 pi / w_d.  A fit uses the whole record, so
     it is far less sensitive to particle-scale noise on the signal than single crossings.
+    A negative damping ratio means the oscillation grew: it is reported, not clipped.
     ``skip`` drops the start of the record.
     """
     t, s = np.asarray(t, float), np.asarray(s, float)
@@ -59,7 +61,7 @@ def extract(t, s, skip=0.0):
     w0 = 2 * math.pi / float(np.mean(np.diff(c)))
     best = (np.inf, w0, 0.0)
     for w in w0 * np.linspace(0.8, 1.2, 81):
-        for z in np.linspace(0.0, 0.2, 41):
+        for z in np.linspace(-0.05, 0.2, 51):
             res = _lsq(t, s, w, z)[1]
             if res < best[0]:
                 best = (res, w, z)
@@ -68,7 +70,7 @@ def extract(t, s, skip=0.0):
     for _ in range(40):                 # pattern search refinement
         improved = False
         for cw, cz in ((dw, 0), (-dw, 0), (0, dz), (0, -dz)):
-            zz = min(max(z + cz, 0.0), 0.5)
+            zz = min(max(z + cz, -0.5), 0.5)
             res = _lsq(t, s, w + cw, zz)[1]
             if res < best[0]:
                 best, w, z, improved = (res, w + cw, zz), w + cw, zz, True
@@ -78,9 +80,30 @@ def extract(t, s, skip=0.0):
     return period, z, int(t[-1] / period)
 
 
+def analyse(out, case_name, t_lin, extra):
+    """Fit the decay run in ``out``; write natural_period.json and return the summary line."""
+    data = np.loadtxt(os.path.join(out, "wall_elevation.csv"), delimiter=",", skiprows=1)
+    period, zeta, cycles = extract(data[:, 0], data[:, 1] - data[:, 2])
+    res = {"case": case_name, "linear_period_bare_tank": t_lin, **extra,
+           "period": period, "damping_ratio": zeta, "cycles": cycles}
+    with open(os.path.join(out, "natural_period.json"), "w") as fh:
+        json.dump(res, fh, indent=1)
+    return (f"{case_name}: first-mode period {period:.4f} s, damping ratio {zeta:.4f} "
+            f"({cycles} cycles; bare-tank linear theory {t_lin:.4f} s); in {out}")
+
+
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     from .. import cli
+
+    if argv[:1] == ["--analyse"]:
+        if len(argv) != 2 or not os.path.exists(os.path.join(argv[1], "natural_period.json")):
+            return cli._fail("natural_period: error: --analyse needs one decay-run directory", cli.EXIT_BAD_INPUT)
+        with open(os.path.join(argv[1], "natural_period.json")) as fh:
+            old = json.load(fh)
+        keep = {k: old[k] for k in ("ranks", "amplitude", "periods") if k in old}
+        print(analyse(argv[1], old["case"], old["linear_period_bare_tank"], keep))
+        return 0
 
     cli._one_thread_per_rank()
     ap = cli._Parser(prog="natural_period", description=__doc__.split("\n\n")[0])
@@ -117,18 +140,12 @@ def main(argv=None):
     except COLLECTIVE_ERRORS as e:
         return cli._fail(f"natural_period: run stopped: {e}", cli.EXIT_RUN_FAILED)
     if comm.Get_rank() == 0:
-        data = np.loadtxt(os.path.join(out, "wall_elevation.csv"), delimiter=",", skiprows=1)
-        res = {"case": case.name, "linear_period_bare_tank": t_lin, "ranks": comm.Get_size(),
-               "amplitude": args.amplitude, "periods": args.periods}
         try:
-            period, zeta, cycles = extract(data[:, 0], data[:, 1] - data[:, 2])
+            line = analyse(out, case.name, t_lin, {"ranks": comm.Get_size(), "amplitude": args.amplitude,
+                                                   "periods": args.periods})
         except ValueError as e:
             return cli._fail(f"natural_period: {e}", cli.EXIT_RUN_FAILED)
-        res.update(period=period, damping_ratio=zeta, cycles=cycles)
-        with open(os.path.join(out, "natural_period.json"), "w") as fh:
-            json.dump(res, fh, indent=1)
-        print(f"{case.name}: first-mode period {period:.4f} s, damping ratio {zeta:.4f} "
-              f"({cycles} cycles; bare-tank linear theory {t_lin:.4f} s); in {out}")
+        print(line)
     return 0
 
 

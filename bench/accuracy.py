@@ -1,0 +1,190 @@
+"""Accuracy ladder: error against resolution and wall time, on 2 MPI ranks.
+
+    .venv/bin/python bench/accuracy.py [--ranks 2] [--out bench/results] [--only NAME ...] [--smoke]
+
+For each case with a reference, a ladder of 4 resolutions (``--smoke``: the 2 coarsest,
+short runs, for CI):
+
+* ``hydrostatic``: still water 0.3 m deep in a 0.2 m wide tank, 0.5 s; error = RMS of
+  p - rho g (h - z) over the fluid below the surface layer, / rho g h;
+* ``standing_wave``: the seed's tank (L = 0.8 m, h = 0.3 m), first mode, 1 cm, free decay
+  for 5 linear periods; errors = |T - T_1| / T_1 (T_1 = 1.1133 s, linear theory) from a
+  damped-sinusoid fit of left - right wall elevation, and the excess damping ratio
+  zeta - zeta_lam, zeta_lam = 4.1e-4 (the laminar decay of about 5 % in 20 periods that
+  DESIGN.md quotes for this tank);
+* ``dam_break``: ``cases/dam_break_2d.yaml`` (a = 0.1 m, height 2a); error = RMS of
+  Z_sim - Z_exp (Z = x_front / a) over the Martin & Moyce (1952) points,
+  ``../shared/data/dambreak2d_martin_moyce1952_front.csv``, no time shift; the front is
+  the largest x of a fluid particle plus dx/2.
+
+Prints a markdown table (particles, steps, wall seconds, error, observed order between
+successive levels and a least-squares order over the ladder), writes it to
+``OUT/accuracy.md`` with the raw numbers in ``OUT/accuracy.json``, and plots error against
+wall time (log-log) in ``OUT/accuracy.png``.
+"""
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+DATA = os.path.join(ROOT, "..", "shared", "data", "dambreak2d_martin_moyce1952_front.csv")
+ZETA_LAMINAR = -math.log(0.95) / 20 / (2 * math.pi)   # 5 % amplitude loss in 20 periods
+
+
+def run_case(case, out, overrides, ranks):
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1")
+    cmd = ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, "-m", "sph_petsc",
+           os.path.join(ROOT, "cases", case), "--out", out, "--quiet"]
+    for o in overrides:
+        cmd += ["--set", o]
+    proc = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
+    with open(os.path.join(out, "summary.json")) as fh:
+        summary = json.load(fh)
+    if proc.returncode != 0:
+        summary["stderr"] = proc.stderr.strip().splitlines()[-1:] if proc.stderr else []
+    return summary
+
+
+def snapshots(out):
+    from sph_petsc.output import read_snapshot
+
+    d = os.path.join(out, "snapshots")
+    return [read_snapshot(os.path.join(d, f)) for f in sorted(os.listdir(d)) if f.endswith(".h5")]
+
+
+def err_hydrostatic(out, dx, smoke):
+    d = snapshots(out)[-1]
+    rho, g, h = 1000.0, 9.81, 0.3
+    fluid = d["kind"] == 0
+    z, p = d["position"][fluid, -1], d["pressure"][fluid]
+    inner = z < h - 1.5 * dx
+    return {"pressure_rms": float(np.sqrt(np.mean((p[inner] - rho * g * (h - z[inner])) ** 2)) / (rho * g * h))}
+
+
+def err_standing_wave(out, dx, smoke):
+    from sph_petsc.tools.natural_period import extract
+
+    e = np.loadtxt(os.path.join(out, "wall_elevation.csv"), delimiter=",", skiprows=1)
+    t1 = 1.1133
+    try:
+        period, zeta, _ = extract(e[:, 0], e[:, 1] - e[:, 2])
+    except ValueError:
+        return {"period": float("nan"), "damping_excess": float("nan")}
+    return {"period": abs(period - t1) / t1, "damping_excess": zeta - ZETA_LAMINAR,
+            "T": period, "zeta": zeta}
+
+
+def err_dam_break(out, dx, smoke):
+    ref = np.loadtxt(DATA, delimiter=",", comments="#", skiprows=0, dtype=str)
+    ref = np.array([r for r in ref if r[0] != "T"], dtype=float)
+    a, g = 0.1, 9.81
+    ts, zs = [], []
+    for d in snapshots(out):
+        fluid = d["kind"] == 0
+        ts.append(d["time"] * math.sqrt(2 * g / a))
+        zs.append((d["position"][fluid, 0].max() + 0.5 * dx) / a)
+    ts, zs = np.array(ts), np.array(zs)
+    m = ref[:, 0] <= ts[-1] + 1e-9
+    z_sim = np.interp(ref[m, 0], ts, zs)
+    return {"front_rms": float(np.sqrt(np.mean((z_sim - ref[m, 1]) ** 2))), "T_max": float(ts[-1])}
+
+
+LADDERS = {
+    "hydrostatic": dict(
+        case="hydrostatic.yaml", levels=[0.02, 0.01, 0.005, 0.0025], error=err_hydrostatic, key="pressure_rms",
+        overrides=lambda dx, smoke: [f"particles.spacing={dx}", "tank.size=[0.2, 0.4]",
+                                     f"time.t_end={0.1 if smoke else 0.5}", f"time.output_interval={0.1 if smoke else 0.5}"]),
+    "standing_wave": dict(
+        case="standing_wave.yaml", levels=[0.05, 0.02, 0.01, 0.005], error=err_standing_wave, key="period",
+        overrides=lambda dx, smoke: [f"particles.spacing={dx}", f"time.t_end={0.2 if smoke else 5.57}",
+                                     "time.output_interval=0", "output.snapshots=false"]),
+    "dam_break": dict(
+        case="dam_break_2d.yaml", levels=[0.02, 0.01, 0.005, 0.0025], error=err_dam_break, key="front_rms",
+        overrides=lambda dx, smoke: [f"particles.spacing={dx}", f"time.dt={0.05 * dx}",
+                                     f"time.t_end={0.08 if smoke else 0.22}", "time.output_interval=0.005"]),
+}
+
+
+def order(errs, dxs):
+    e, h = np.array(errs, float), np.array(dxs, float)
+    ok = np.isfinite(e) & (e > 0)
+    if ok.sum() < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(h[ok]), np.log(e[ok]), 1)[0])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
+    ap.add_argument("--only", nargs="+", choices=list(LADDERS))
+    ap.add_argument("--smoke", action="store_true", help="2 coarse levels, short runs (CI)")
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    rows, raw = [], {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, lad in LADDERS.items():
+            if args.only and name not in args.only:
+                continue
+            levels = lad["levels"][:2] if args.smoke else lad["levels"]
+            res = []
+            for dx in levels:
+                out = os.path.join(tmp, f"{name}_{dx}")
+                s = run_case(lad["case"], out, lad["overrides"](dx, args.smoke), args.ranks)
+                err = lad["error"](out, dx, args.smoke) if s["status"] == "ok" else {lad["key"]: float("nan")}
+                res.append({"dx": dx, "particles": s["n_fluid"] + s["n_wall"], "steps": s["steps"],
+                            "wall_seconds": s["wall_seconds"], "status": s["status"], **err})
+                print(f"{name} dx={dx}: {res[-1]}", flush=True)
+            raw[name] = res
+    lines = [f"Accuracy ladder on {args.ranks} ranks{' (smoke)' if args.smoke else ''}; "
+             "order p: error ~ dx^p between successive levels, and over the ladder (least squares).", "",
+             "| case | error | dx [m] | particles | steps | wall [s] | error value | p (successive) | p (ladder) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for name, res in raw.items():
+        keys = [k for k in ("pressure_rms", "period", "damping_excess", "front_rms") if k in res[0]]
+        for key in keys:
+            errs = [r.get(key, float("nan")) for r in res]
+            dxs = [r["dx"] for r in res]
+            p_all = order(np.abs(errs), dxs)
+            for k, r in enumerate(res):
+                p = "" if k == 0 else f"{order(np.abs(errs[k - 1:k + 1]), dxs[k - 1:k + 1]):.2f}"
+                note = "" if r["status"] == "ok" else f" ({r['status'][:40]})"
+                lines.append(f"| {name} | {key} | {r['dx']} | {r['particles']} | {r['steps']} | "
+                             f"{r['wall_seconds']:.1f} | {errs[k]:.3e}{note} | {p} | {p_all:.2f} |")
+    table = "\n".join(lines)
+    print(table)
+    with open(os.path.join(args.out, "accuracy.md"), "w") as fh:
+        fh.write(table + "\n")
+    with open(os.path.join(args.out, "accuracy.json"), "w") as fh:
+        json.dump(raw, fh, indent=1)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name, res in raw.items():
+        for key in [k for k in ("pressure_rms", "period", "damping_excess", "front_rms") if k in res[0]]:
+            w = [r["wall_seconds"] for r in res]
+            e = [abs(r.get(key, float("nan"))) for r in res]
+            ax.loglog(w, e, "o-", label=f"{name}: {key}")
+    ax.set_xlabel(f"wall time on {args.ranks} ranks [s]")
+    ax.set_ylabel("error (relative, see table)")
+    ax.set_title("error against wall time")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(args.out, "accuracy.png"), dpi=120)
+    print(os.path.join(args.out, "accuracy.md"))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,78 @@
+"""Smoke runs of the benchmarks (so that they cannot rot) and the PPE solver's reuse logic."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from conftest import ROOT
+from sph_petsc.ppe import PPESolver
+
+
+def laplacian_1d(n, shift):
+    """CSR of a 1D Dirichlet Laplacian plus shift*I on n rows owned by this rank (global cols)."""
+    comm = MPI.COMM_WORLD
+    r, p = comm.Get_rank(), comm.Get_size()
+    lo, hi = r * n // p, (r + 1) * n // p
+    ptr, cols, vals = [0], [], []
+    for i in range(lo, hi):
+        row = [(i, 2.0 + shift)] + [(j, -1.0) for j in (i - 1, i + 1) if 0 <= j < n]
+        cols += [c for c, _ in row]
+        vals += [v for _, v in row]
+        ptr.append(len(cols))
+    return np.array(ptr), np.array(cols), np.array(vals), lo, hi
+
+
+def test_reused_preconditioner_and_warm_start_give_the_same_solutions():
+    """Across a sequence of changing SPD systems, reuse and a warm start must not change
+    the converged solutions, and reuse must skip most set-ups."""
+    sols = {}
+    for reuse, warm in ((0, False), (5, False), (5, True)):
+        s = PPESolver(MPI.COMM_WORLD, rtol=1e-12, max_it=1000, pc_reuse=reuse, guess_previous=warm)
+        out = []
+        for k in range(12):
+            ptr, cols, vals, lo, hi = laplacian_1d(400, 0.01 * (1 + 0.05 * (k % 3)))
+            s.assemble(ptr, cols, vals)
+            x, its = s.solve(np.sin(0.05 * np.arange(lo, hi)) + 0.01 * k)
+            out.append(x)
+        sols[(reuse, warm)] = np.concatenate(out)
+        if reuse:
+            assert s.setups <= 4
+        else:
+            assert s.setups == 12
+        s.destroy()
+    ref = sols[(0, False)]
+    for key, v in sols.items():
+        assert np.abs(v - ref).max() <= 1e-8 * np.abs(ref).max(), key
+
+
+def run_script(args, timeout=600):
+    env = dict(os.environ)
+    for k in [k for k in env if k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_ess", "OMPI_MCA_orte"))]:
+        env.pop(k)
+    return subprocess.run([sys.executable] + args, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.serial_only
+def test_accuracy_benchmark_smoke(tmp_path):
+    proc = run_script(["bench/accuracy.py", "--smoke", "--out", str(tmp_path)])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    table = open(tmp_path / "accuracy.md").read()
+    for name in ("hydrostatic", "standing_wave", "dam_break"):
+        assert name in table
+    assert (tmp_path / "accuracy.png").stat().st_size > 1000
+    # the hydrostatic error is the O(dx) surface offset: it must halve with dx
+    import json
+    hyd = json.load(open(tmp_path / "accuracy.json"))["hydrostatic"]
+    assert hyd[1]["pressure_rms"] < 0.7 * hyd[0]["pressure_rms"]
+
+
+@pytest.mark.serial_only
+def test_solver_benchmark_smoke(tmp_path):
+    proc = run_script(["bench/solvers.py", "--smoke", "--out", str(tmp_path)])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    table = open(tmp_path / "solvers.md").read()
+    assert "BoomerAMG" in table and table.count("\n") >= 4
