@@ -355,6 +355,9 @@ def fluid_contact(x, u, kind, n_rows, indptr, indices, r_contact, restitution):
     two surface particles apart.  Where the surface climbs a wall they pile up (pairs
     at 0.15 dx were measured in the standing wave just before it failed at 1.4 s); this
     guard is what stops that.  At rest no pair is closer than dx, and it never acts.
+    It acts on u_{n+1}, after the corrector.  Applying it to u* instead (so that the PPE
+    removes the divergence of its impulses) was tried on the box-baffle case for 12 s: no
+    visible change in the pressure noise of violent sloshing (README, limitations).
     Returns the velocity change of the owned rows (fluid rows only).
     """
     dim = x.shape[1]

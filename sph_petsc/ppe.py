@@ -61,6 +61,7 @@ class PPESolver:
         set_default_options(defaults)
         self.ksp = PETSc.KSP().create(comm=comm)
         self.ksp.setFromOptions()
+        self.max_it = self.ksp.getTolerances()[3]   # after the options: -ksp_max_it wins
         self.A = None
         self._last_sizes = None
 
@@ -96,14 +97,16 @@ class PPESolver:
             self._last_sizes = layout
         elif self.pc_reuse > 0 and self._its_fresh is not None:
             # keep the preconditioner for pc_reuse steps, unless it has become much worse
-            rebuild = (self._since_setup >= self.pc_reuse
-                       or self._its_last > max(2 * self._its_fresh, self._its_fresh + 4))
+            rebuild = self._since_setup >= self.pc_reuse or self._its_last > self._its_fresh + 3
         warm = self.guess_previous and same_layout and self._last_sol is not None and len(self._last_sol) == len(rhs)
         if warm:   # the previous step's solution, row for row (rows move only with migration)
             x.array[:] = self._last_sol
         self.ksp.setInitialGuessNonzero(bool(warm))
         self.ksp.setOperators(A)
         self.ksp.getPC().setReusePreconditioner(not rebuild)
+        # a stale preconditioner gets a short leash: past 3x its fresh count + 10 iterations
+        # the solve stops and is repeated with a fresh one (below)
+        self.ksp.setTolerances(max_it=self.max_it if rebuild else min(self.max_it, 3 * self._its_fresh + 10))
         self.ksp.solve(b, x)
         reason = self.ksp.getConvergedReason()
         its = self.ksp.getIterationNumber()
@@ -114,6 +117,7 @@ class PPESolver:
             rebuild = True
             x.set(0.0)
             self.ksp.getPC().setReusePreconditioner(False)
+            self.ksp.setTolerances(max_it=self.max_it)
             self.ksp.solve(b, x)
             reason = self.ksp.getConvergedReason()
             its += self.ksp.getIterationNumber()

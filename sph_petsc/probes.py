@@ -65,7 +65,8 @@ class Gauges:
     interpolated (the concentration gauge of SPH codes, e.g. DualSPHysics' MeasureTool,
     with the walls divided out so that a gauge at a wall or above a structure reads the
     same as one in open water).  Samples inside a solid (1 - C_w < 1/4) are skipped.
-    Droplets and spray above the water column do not count: only the first crossing does.
+    Droplets and spray above the water column do not count: only the first crossing does
+    (above the first wet sample, so a momentarily depleted layer at the bottom is skipped).
 
     Pressure probe: the Shepard interpolation sum_j V_j W p_j / sum_j V_j W over fluid
     particles at a point, e.g. on a wall or a structure face (NaN when no fluid is within
@@ -143,12 +144,11 @@ class Gauges:
         wet = phi >= 0.5
         if not wet[~solid].any():
             return np.nan
-        dry = np.nonzero(~wet)[0]
+        k0 = int(np.argmax(wet))        # a depleted layer at the very bottom does not end the scan
+        dry = np.nonzero(~wet[k0:])[0]
         if dry.size == 0:
             return float(self.z[-1])
-        k = int(dry[0])
-        if k == 0:
-            return float(self.z[0])
+        k = k0 + int(dry[0])
         z0, z1, c0, c1 = self.z[k - 1], self.z[k], phi[k - 1], phi[k]
         return float(z0 + (c0 - 0.5) * (z1 - z0) / (c0 - c1))
 
