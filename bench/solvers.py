@@ -9,6 +9,10 @@ the assembly time per step (``ppe_solve`` and ``ppe_assembly`` phases, max over 
 whole step, and the effect on the result: the largest pressure difference against the
 first configuration at the end, relative to rho g h (every configuration solves to the same
 ``-ksp_rtol``, so it should stay near that tolerance).  Writes ``OUT/solvers.md``.
+
+The slosh window is the first 400 steps, the calm start.  Over the whole 20 s run the
+violent phase changes the picture: there a reused preconditioner often fails and is rebuilt
+(README, "Performance and accuracy"), which is why the default rebuilds every step.
 """
 
 import argparse
@@ -27,8 +31,8 @@ from accuracy import run_case  # noqa: E402
 AMG_TUNED = ["solver.petsc_options={pc_hypre_boomeramg_coarsen_type: HMIS, pc_hypre_boomeramg_interp_type: ext+i, "
              "pc_hypre_boomeramg_strong_threshold: 0.5, pc_hypre_boomeramg_agg_nl: 1}"]
 CONFIGS = [
-    ("CG + BoomerAMG, rebuilt every step", ["solver.pc_reuse=0"]),
-    ("CG + BoomerAMG, reused <= 10 steps (default)", ["solver.pc_reuse=10"]),
+    ("CG + BoomerAMG, rebuilt every step (default)", ["solver.pc_reuse=0"]),
+    ("CG + BoomerAMG, reused <= 10 steps", ["solver.pc_reuse=10"]),
     ("CG + BoomerAMG, reused <= 10 steps, previous p' as guess", ["solver.pc_reuse=10", "solver.initial_guess=previous"]),
     ("CG + BoomerAMG tuned (HMIS, ext+i, theta 0.5, agg 1), every step", ["solver.pc_reuse=0"] + AMG_TUNED),
     ("CG + BoomerAMG tuned, reused <= 10 steps", ["solver.pc_reuse=10"] + AMG_TUNED),

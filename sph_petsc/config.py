@@ -107,7 +107,7 @@ class Physics:
 class Solver:
     rtol: float = 1.0e-8              # PPE relative residual tolerance (-ksp_rtol)
     max_it: int = 500                 # PPE iteration limit (-ksp_max_it)
-    pc_reuse: int = 10                # reuse the preconditioner for up to this many steps (0 = rebuild each step)
+    pc_reuse: int = 0                 # reuse the preconditioner for up to this many steps (0 = rebuild each step)
     initial_guess: Literal["zero", "previous"] = "zero"   # PPE initial guess: zero, or the previous step's p'
     petsc_options: dict = field(default_factory=dict)   # further PETSc defaults, e.g. {pc_hypre_boomeramg_strong_threshold: 0.5}
 

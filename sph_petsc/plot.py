@@ -8,7 +8,8 @@ For one run (files in ``RUN_DIR/figures`` unless ``--out``):
 
 * ``snapshots_pressure.png``: the paper's Fig. 2 layout: particles coloured by pressure at
   the snapshot of highest wall elevation inside the steady-state window (default 10-20 s;
-  the second half of a shorter run), then every ``--every`` seconds;
+  the second half of a shorter run; early enough for all panels), then every ``--every``
+  seconds;
 * ``snapshots_velocity.png``: velocity vectors at the same instants (the paper's Fig. 3);
 * ``wall_elevation.png``: the elevation at both end walls against time;
 * ``probes.png``: the wave gauges and pressure probes, when the case had any;
@@ -154,7 +155,8 @@ def plot_run(run_dir, out=None, win=(10.0, 20.0), every=0.2, panels=6, gif=True)
 
     if snaps:
         times = snapshot_times(snaps)
-        t_peak = peak_instant(elev, a, b)
+        # the highest elevation early enough in the window for all the panels to follow it
+        t_peak = peak_instant(elev, a, max(a, min(b, times[-1]) - (panels - 1) * every))
         wanted = [t_peak + k * every for k in range(panels)]
         picks = []
         for tw in wanted:
