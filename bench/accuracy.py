@@ -47,7 +47,13 @@ def run_case(case, out, overrides, ranks):
     for o in overrides:
         cmd += ["--set", o]
     proc = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
-    with open(os.path.join(out, "summary.json")) as fh:
+    path = os.path.join(out, "summary.json")
+    if not os.path.exists(path):   # the run aborted before writing its summary
+        last = [ln for ln in proc.stderr.splitlines() if ln.strip()][-1:] if proc.stderr else ["?"]
+        return {"status": f"aborted: {last[0][:120]}", "n_fluid": 0, "n_wall": 0, "steps": 0, "wall_seconds": 0.0,
+                "seconds_per_step": float("nan"), "ppe_iterations_mean": float("nan"),
+                "phase_seconds": {k: float("nan") for k in ("ppe_solve", "ppe_assembly")}}
+    with open(path) as fh:
         summary = json.load(fh)
     if proc.returncode != 0:
         summary["stderr"] = proc.stderr.strip().splitlines()[-1:] if proc.stderr else []

@@ -4,7 +4,7 @@
 
 Runs ``cases/slosh.yaml`` (3162 particles) for ``--steps`` steps and a 2D standing wave at
 dx = 1.25 mm (153 600 fluid particles, > 100 000 in all) for ``--big-steps`` steps with each
-configuration below, and reports the PPE iterations (mean), the PPE set-up + solve time and
+configuration below (the large case: rebuilt and reused BoomerAMG, GAMG and ICC), and reports the PPE iterations (mean), the PPE set-up + solve time and
 the assembly time per step (``ppe_solve`` and ``ppe_assembly`` phases, max over ranks), the
 whole step, and the effect on the result: the largest pressure difference against the
 first configuration at the end, relative to rho g h (every configuration solves to the same
@@ -43,6 +43,7 @@ CONFIGS = [
     ("CG + block Jacobi / ICC(0), reused <= 10 steps", ["solver.pc_reuse=10",
                                                         "solver.petsc_options={pc_type: bjacobi, sub_pc_type: icc}"]),
 ]
+BIG_CONFIGS = (0, 1, 5, 7)   # on the large case: AMG rebuilt / reused, GAMG, ICC (time)
 CASES = {
     "slosh": ("slosh.yaml", lambda steps: [f"time.t_end={steps * 1e-3}", f"time.output_interval={steps * 1e-3}"]),
     "wave_153k": ("standing_wave.yaml", lambda steps: ["particles.spacing=0.00125", f"time.t_end={steps * 1e-3}",
@@ -77,6 +78,8 @@ def main():
         for cname, (case, over) in cases.items():
             ref = None
             for k, (label, extra) in enumerate(configs):
+                if cname == "wave_153k" and k not in BIG_CONFIGS:
+                    continue
                 out = os.path.join(tmp, f"{cname}_{k}")
                 s = run_case(case, out, over(steps[cname]) + extra, args.ranks)
                 n = max(s["steps"], 1)

@@ -59,11 +59,15 @@ class PPESolver:
         defaults = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
         defaults.update(petsc_options or {})
         set_default_options(defaults)
-        self.ksp = PETSc.KSP().create(comm=comm)
-        self.ksp.setFromOptions()
+        self.ksp = self._new_ksp()
         self.max_it = self.ksp.getTolerances()[3]   # after the options: -ksp_max_it wins
         self.A = None
         self._last_sizes = None
+
+    def _new_ksp(self):
+        ksp = PETSc.KSP().create(comm=self.comm)
+        ksp.setFromOptions()
+        return ksp
 
     def assemble(self, indptr, cols, vals):
         """Build the distributed matrix from this rank's rows (global column numbers)."""
@@ -93,7 +97,11 @@ class PPESolver:
         rebuild = True
         same_layout = layout == self._last_sizes
         if not same_layout:
-            self.ksp.reset()  # PETSc cannot change the sizes of a set-up KSP; options are kept
+            # PETSc cannot change the sizes of a set-up KSP.  KSPReset is not enough for every
+            # preconditioner (GAMG keeps its coarse-level sizes: "Cannot change local size of
+            # Amat after use"), so a new KSP is made from the options database
+            self.ksp.destroy()
+            self.ksp = self._new_ksp()
             self._last_sizes = layout
         elif self.pc_reuse > 0 and self._its_fresh is not None:
             # keep the preconditioner for pc_reuse steps, unless it has become much worse
