@@ -14,7 +14,8 @@ short runs, for CI):
   DESIGN.md quotes for this tank);
 * ``dam_break``: ``cases/dam_break_2d.yaml`` (a = 0.1 m, height 2a); error = RMS of
   Z_sim - Z_exp (Z = x_front / a) over the Martin & Moyce (1952) points,
-  ``../shared/data/dambreak2d_martin_moyce1952_front.csv``, no time shift; the front is
+  ``bench/data/dambreak2d_martin_moyce1952_front.csv`` (a copy of the project's
+  ``shared/data`` file), no time shift; the front is
   the largest x of a fluid particle plus dx/2.
 
 Prints a markdown table (particles, steps, wall seconds, error, observed order between
@@ -35,7 +36,8 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
-DATA = os.path.join(ROOT, "..", "shared", "data", "dambreak2d_martin_moyce1952_front.csv")
+# a copy of ../shared/data/dambreak2d_martin_moyce1952_front.csv (its header cites the source)
+DATA = os.path.join(ROOT, "bench", "data", "dambreak2d_martin_moyce1952_front.csv")
 ZETA_LAMINAR = -math.log(0.95) / 20 / (2 * math.pi)   # 5 % amplitude loss in 20 periods
 
 

@@ -1,7 +1,7 @@
 # 2D dam break (Martin & Moyce 1952, their n^2 = 2): a water column a = 0.1 m wide and
 # 2a = 0.2 m high at the left wall of a tank 5a long, released at t = 0.  The surge front
 # runs along the bottom; the accuracy benchmark (bench/accuracy.py) compares its position
-# with ../shared/data/dambreak2d_martin_moyce1952_front.csv in the nondimensional form
+# with bench/data/dambreak2d_martin_moyce1952_front.csv in the nondimensional form
 # Z = x_front / a against T = t sqrt(2 g / a), up to the far wall (Z = 5).
 name: dam_break_2d
 dim: 2
