@@ -62,6 +62,15 @@ def run_case(case, out, overrides, ranks):
     return summary
 
 
+def write_results(out_dir, name, table, raw):
+    """Print the markdown table and write it to OUT/NAME.md, the raw numbers to OUT/NAME.json."""
+    print(table)
+    with open(os.path.join(out_dir, f"{name}.md"), "w") as fh:
+        fh.write(table + "\n")
+    with open(os.path.join(out_dir, f"{name}.json"), "w") as fh:
+        json.dump(raw, fh, indent=1)
+
+
 def snapshots(out):
     from sph_petsc.output import read_snapshot
 
@@ -168,12 +177,7 @@ def main():
                 note = "" if r["status"] == "ok" else f" ({r['status'][:40]})"
                 lines.append(f"| {name} | {key} | {r['dx']} | {r['particles']} | {r['steps']} | "
                              f"{r['wall_seconds']:.1f} | {errs[k]:.3e}{note} | {p} | {p_all:.2f} |")
-    table = "\n".join(lines)
-    print(table)
-    with open(os.path.join(args.out, "accuracy.md"), "w") as fh:
-        fh.write(table + "\n")
-    with open(os.path.join(args.out, "accuracy.json"), "w") as fh:
-        json.dump(raw, fh, indent=1)
+    write_results(args.out, "accuracy", "\n".join(lines), raw)
     import matplotlib
 
     matplotlib.use("Agg")

@@ -16,7 +16,6 @@ violent phase changes the picture: there a reused preconditioner often fails and
 """
 
 import argparse
-import json
 import os
 import sys
 import tempfile
@@ -26,7 +25,7 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import run_case  # noqa: E402
+from accuracy import run_case, write_results  # noqa: E402
 
 AMG_TUNED = ["solver.petsc_options={pc_hypre_boomeramg_coarsen_type: HMIS, pc_hypre_boomeramg_interp_type: ext+i, "
              "pc_hypre_boomeramg_strong_threshold: 0.5, pc_hypre_boomeramg_agg_nl: 1}"]
@@ -100,12 +99,7 @@ def main():
                 rows.append(f"| {cname} ({rec['particles']} particles, {rec['steps']} steps) | {label}{status} | "
                             f"{rec['its']:.1f} | {rec['solve_ms']:.2f} | {rec['assembly_ms']:.2f} | "
                             f"{rec['step_ms']:.1f} | {rec['setups']} | {dp:.1e} |")
-    table = "\n".join(rows)
-    print(table)
-    with open(os.path.join(args.out, "solvers.md"), "w") as fh:
-        fh.write(table + "\n")
-    with open(os.path.join(args.out, "solvers.json"), "w") as fh:
-        json.dump(raw, fh, indent=1)
+    write_results(args.out, "solvers", "\n".join(rows), raw)
 
 
 if __name__ == "__main__":

@@ -69,26 +69,28 @@ DIRICHLET = -1   # row code: a free-surface particle, p' prescribed
 EXCLUDED = -2    # row code: a wall particle outside the system
 
 
-def full_lattice_density(dim, dx, h, alpha):
-    """n_0: the kernel sum of a particle inside an unbounded lattice of spacing dx."""
-    from .kernels import w
-
+def _lattice_distances(dim, dx, h):
+    """Distances from a lattice site to every site of a spacing-dx lattice within 2h (itself included)."""
     m = int(np.ceil(2.0 * h / dx)) + 1
     ax = np.arange(-m, m + 1) * dx
     grid = np.stack(np.meshgrid(*([ax] * dim), indexing="ij"), -1).reshape(-1, dim)
     r = np.sqrt((grid ** 2).sum(1))
-    return float(sum(w(ri, h, alpha) for ri in r))
+    return r[r < 2.0 * h]
+
+
+def full_lattice_density(dim, dx, h, alpha):
+    """n_0: the kernel sum of a particle inside an unbounded lattice of spacing dx."""
+    from .kernels import w
+
+    return float(sum(w(ri, h, alpha) for ri in _lattice_distances(dim, dx, h)))
 
 
 def interior_diagonal(dim, dx, h, alpha, eta2):
     """sum_j V^2 F_ij over a full lattice: the PPE diagonal of an interior particle."""
     from .operators import brookshaw_factor
 
-    m = int(np.ceil(2.0 * h / dx)) + 1
-    ax = np.arange(-m, m + 1) * dx
-    grid = np.stack(np.meshgrid(*([ax] * dim), indexing="ij"), -1).reshape(-1, dim)
-    r = np.sqrt((grid ** 2).sum(1))
-    r = r[(r > 0) & (r < 2.0 * h)]
+    r = _lattice_distances(dim, dx, h)
+    r = r[r > 0]
     vol = dx ** dim
     return float(vol * vol * sum(brookshaw_factor(ri, h, alpha, eta2) for ri in r))
 

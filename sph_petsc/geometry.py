@@ -157,23 +157,14 @@ def generate(case, x_lo=-np.inf, x_hi=np.inf):
 
 
 def counts(case):
-    """(n_fluid, n_wall) of the full case.
-
-    Without structures from the block sizes alone; with structures by generating the
-    lattice in x-chunks (memory O(one chunk)).
-    """
+    """(n_fluid, n_wall) of the full case: from the block sizes alone, or with structures by
+    generating it (a run counts its own particles instead, see simulation.py)."""
     blocks = tank_blocks(case)
-    n_fluid, n_wall = blocks[0].size, sum(b.size for b in blocks[1:])
     if not case.structures:
-        return n_fluid, n_wall
-    dx = case.particles.spacing
-    length = case.tank.size[0]
-    step = max(dx, length / 64)
-    for a in np.arange(0.0, length, step):
-        x, _ = blocks[0].generate(dx, a, a + step)
-        n_fluid -= int(inside_structures(case, x).sum())
-        n_wall += len(_structure_sites(case, a, a + step, 0)[0])
-    return n_fluid, n_wall
+        return blocks[0].size, sum(b.size for b in blocks[1:])
+    _, kind, _ = generate(case)
+    n_fluid = int((kind == FLUID).sum())
+    return n_fluid, len(kind) - n_fluid
 
 
 def initial_velocity(case, x):

@@ -50,10 +50,9 @@ class SnapshotWriter:
                   "kind": parts.kind[:n], "gid": parts.pid[:n]}
         path = os.path.join(self.dir, f"snap_{index:05d}.h5")
         attrs = {"time": t, "step": step, "dim": parts.dim, "ranks": comm.Get_size(), "case": self.case_yaml}
-        total = None
+        counts = comm.allgather(n)
+        start, total = sum(counts[:comm.Get_rank()]), sum(counts)
         if self.parallel:
-            counts = comm.allgather(n)
-            start, total = sum(counts[:comm.Get_rank()]), sum(counts)
             with h5py.File(path, "w", driver="mpio", comm=comm) as f:
                 for name, arr in fields.items():
                     dset = f.create_dataset(name, (total,) + arr.shape[1:], dtype=arr.dtype)
@@ -67,7 +66,7 @@ class SnapshotWriter:
                     for name, parts_ in gathered.items():
                         f.create_dataset(name, data=np.concatenate(parts_))
                     f.attrs.update(attrs)
-        self.files.append((t, os.path.basename(path), total if self.parallel else sum(comm.allgather(n))))
+        self.files.append((t, os.path.basename(path), total))
         if comm.Get_rank() == 0:
             write_xdmf(os.path.join(self.dir, "snapshots.xdmf"), self.files, parts.dim)
 

@@ -62,7 +62,7 @@ class PPESolver:
         self.ksp = self._new_ksp()
         self.max_it = self.ksp.getTolerances()[3]   # after the options: -ksp_max_it wins
         self.A = None
-        self._last_sizes = None
+        self._layout = None
 
     def _new_ksp(self):
         ksp = PETSc.KSP().create(comm=self.comm)
@@ -95,14 +95,14 @@ class PPESolver:
         b.array[:] = rhs
         layout = tuple(A.getOwnershipRanges())   # the same on every rank, so the choice is collective
         rebuild = True
-        same_layout = layout == self._last_sizes
+        same_layout = layout == self._layout
         if not same_layout:
             # PETSc cannot change the sizes of a set-up KSP.  KSPReset is not enough for every
             # preconditioner (GAMG keeps its coarse-level sizes: "Cannot change local size of
             # Amat after use"), so a new KSP is made from the options database
             self.ksp.destroy()
             self.ksp = self._new_ksp()
-            self._last_sizes = layout
+            self._layout = layout
         elif self.pc_reuse > 0 and self._its_fresh is not None:
             # keep the preconditioner for pc_reuse steps, unless it has become much worse
             rebuild = self._since_setup >= self.pc_reuse or self._its_last > self._its_fresh + 3

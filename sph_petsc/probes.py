@@ -35,24 +35,25 @@ def _line_sums(dz, nz, xg, yg, x, mask, h, alpha):
     return c
 
 
-def _w_array(r, h, alpha):
-    """Cubic spline W(r) for an array (the formula of :func:`sph_petsc.kernels.w`)."""
-    q = r / h
-    out = np.where(q < 1.0, 1.0 - 1.5 * q ** 2 + 0.75 * q ** 3, np.where(q < 2.0, 0.25 * (2.0 - q) ** 3, 0.0))
-    return alpha * out
-
-
-def _kernel_sums(points, xs, values, h, alpha):
-    """sum_j W(|p - x_j|) and sum_j W f_j for each point, over the x_j near the points."""
-    if len(xs) == 0 or len(points) == 0:
-        return np.zeros(len(points)), np.zeros(len(points))
-    lo, hi = points.min(0) - 2 * h, points.max(0) + 2 * h
-    near = np.all((xs > lo) & (xs < hi), axis=1)
-    xs, values = xs[near], values[near]
-    if len(xs) == 0:
-        return np.zeros(len(points)), np.zeros(len(points))
-    wk = _w_array(np.sqrt(((points[:, None, :] - xs[None, :, :]) ** 2).sum(-1)), h, alpha)
-    return wk.sum(1), wk @ values
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _point_sums(points, x, mask, values, h, alpha):
+    """sum_j W(|p - x_j|) and sum_j W f_j over the particles with mask_j, for each point."""
+    s0 = np.zeros(points.shape[0])
+    s1 = np.zeros(points.shape[0])
+    support2 = 4.0 * h * h
+    for k in range(points.shape[0]):
+        for j in range(x.shape[0]):
+            if not mask[j]:
+                continue
+            r2 = 0.0
+            for d in range(x.shape[1]):
+                t = points[k, d] - x[j, d]
+                r2 += t * t
+            if r2 < support2:
+                wk = w(np.sqrt(r2), h, alpha)
+                s0[k] += wk
+                s1[k] += wk * values[j]
+    return s0, s1
 
 
 class Gauges:
@@ -109,7 +110,6 @@ class Gauges:
         n = parts.n_owned
         fluid = parts.kind[:n] == FLUID
         x, p = parts.x[:n], parts.p[:n]
-        xf, pf = x[fluid], p[fluid]
         sums = []
         dz, nz = self.z[1] - self.z[0], len(self.z)
         for line in self.lines:
@@ -117,7 +117,7 @@ class Gauges:
             sums += [self.vol * _line_sums(dz, nz, xg, yg, x, fluid, self.h, self.alpha),
                      self.vol * _line_sums(dz, nz, xg, yg, x, ~fluid, self.h, self.alpha)]
         if len(self.points):
-            s0, s1 = _kernel_sums(self.points, xf, pf, self.h, self.alpha)
+            s0, s1 = _point_sums(self.points, x, fluid, p, self.h, self.alpha)
             sums += [s0, s1]
         if not sums:
             return np.zeros(0)

@@ -54,6 +54,7 @@ class SMACScheme:
         self.beta = case.physics.free_surface_threshold
         self.relax = case.physics.density_relaxation
         self.gamma = case.physics.free_surface_asymmetry
+        self.beta_asym = case.physics.free_surface_asymmetry_density
         self.r_contact = case.physics.wall_contact * self.dx
         self.r_fluid = case.physics.fluid_contact * self.dx
         self.restitution = case.physics.restitution
@@ -78,7 +79,6 @@ class SMACScheme:
     def step(self, parts, t):
         """Advance ``parts`` (owned particles) from t to t + dt; return (parts, StepStats)."""
         ph, decomp, dt, rho = self.phases, self.decomp, self.dt, self.rho
-        case_phys = self.case.physics
         h, alpha, vol, eta2 = self.h, self.alpha, self.vol, self.eta2
         with ph("halo"):
             parts = decomp.migrate(parts)
@@ -94,7 +94,7 @@ class SMACScheme:
             pairs = op.pair_cache(x, n, indptr, indices, h, alpha, vol, eta2)   # kernel values, once per step
             density, asym, grad_c = op.surface_indicators(x, n, indptr, indices, h, alpha, vol, self.w_dx, pairs)
             code = boundary.classify(own_kind, density, asym, self.n0, self.beta, self.gamma,
-                                     indptr, indices, kind, case_phys.free_surface_asymmetry_density)
+                                     indptr, indices, kind, self.beta_asym)
             surface = code == boundary.DIRICHLET
             lmat = op.kernel_correction(x, n, indptr, indices, h, alpha, vol, pairs)
             acc = op.pressure_acceleration(x, parts.p, kind, lmat, n, indptr, indices, h, alpha, vol, rho, pairs)
@@ -147,15 +147,12 @@ class SMACScheme:
             acc = op.pressure_acceleration(x, p_prime, kind, lmat, n, indptr, indices, h, alpha, vol, rho, pairs)
             u_new = u_star[:n]
             u_new[fluid] += dt * acc[fluid]
-            if self.r_fluid > 0:
-                u_all = np.zeros((parts.n_total, self.dim))
-                u_all[:n] = u_new
-        if self.r_fluid > 0:
+        if self.r_fluid > 0:   # u_new is u_star's owned part: refresh the ghosts to u_{n+1}
             with ph("halo"):
-                decomp.update_ghosts(u_all)
+                decomp.update_ghosts(u_star)
         with ph("operators"):
             if self.r_fluid > 0:
-                u_new += op.fluid_contact(x, u_all, kind, n, indptr, indices, self.r_fluid, self.restitution)
+                u_new += op.fluid_contact(x, u_star, kind, n, indptr, indices, self.r_fluid, self.restitution)
             if self.r_contact > 0:
                 op.wall_contact(x, u_new, kind, n, indptr, indices, self.r_contact)
             parts.drop_ghosts()
