@@ -4,7 +4,7 @@
 # spanning the still-water level, with a horizontal lip 3 cm thick at its top reaching 13 cm
 # toward the centre (z = 0.32-0.35 m, its underside 2 cm above the still water).  The wall
 # gauges stand on the plate faces (x = 0.025 m and 0.775 m): water that reaches the lip
-# reads as the lip's top (+5 cm), more when it rides over the lip.
+# reads at most the lip's underside (+2 cm) unless it rides over the lip.
 # Excitation: A = 0.33 cm at this configuration's own first-mode period, measured by
 #     ./run_mpi.sh -n 2 -m sph_petsc.tools.natural_period cases/slosh_l_baffle.yaml
 # (see README, "The seed's sloshing study").

@@ -99,7 +99,8 @@ class Physics:
     fluid_contact: float = 0.8        # fluid-fluid collision radius / dx (0 = off), see operators.fluid_contact
     restitution: float = 0.2          # restitution coefficient of the fluid-fluid collision
     shifting: float = 6.0             # A of the particle shifting D = A h |u| dt (Lind et al. 2012); 0 = off
-    density_relaxation: float = 0.0   # alpha of the density-invariance term in the PPE (Asai et al. 2012); 0 = off
+    density_relaxation: float = 0.02  # alpha of the density-invariance term in the PPE (Asai et al. 2012); 0 = off
+    density_relaxation_band: float = 0.01  # |1 - n/n0| below this is not relaxed
     cfl: float = 0.25                 # warn when dt > cfl * h / max|u|
 
 
@@ -261,6 +262,9 @@ class Case:
             raise ConfigError("physics.shifting", f"{self.physics.shifting} must lie in [0, 100]")
         if not 0 <= self.physics.density_relaxation <= 1:
             raise ConfigError("physics.density_relaxation", f"{self.physics.density_relaxation} must lie in [0, 1]")
+        if not 0 <= self.physics.density_relaxation_band < 1:
+            raise ConfigError("physics.density_relaxation_band",
+                              f"{self.physics.density_relaxation_band} must lie in [0, 1)")
         if not self.physics.cfl > 0:
             raise ConfigError("physics.cfl", f"{self.physics.cfl} must be > 0")
         if not 0 < self.solver.rtol < 1:

@@ -418,6 +418,22 @@ def shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
+def touches(n_rows, indptr, indices, flag):
+    """out_i = True when a neighbour j of i (or i itself) has flag_j: e.g. the particles
+    whose kernel support reaches a free-surface particle."""
+    out = np.zeros(n_rows, dtype=np.bool_)
+    for i in range(n_rows):
+        if flag[i]:
+            out[i] = True
+            continue
+        for k in range(indptr[i], indptr[i + 1]):
+            if flag[indices[k]]:
+                out[i] = True
+                break
+    return out
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
 def _laplacian(f, n_rows, indptr, indices, fk):
     out = np.zeros(n_rows)
     for i in range(n_rows):

@@ -65,7 +65,9 @@ class Gauges:
     the first height, scanning up from the bottom, where phi falls below 1/2, linearly
     interpolated (the concentration gauge of SPH codes, e.g. DualSPHysics' MeasureTool,
     with the walls divided out so that a gauge at a wall or above a structure reads the
-    same as one in open water).  Samples inside a solid (1 - C_w < 1/4) are skipped.
+    same as one in open water).  Samples inside a solid (1 - C_w < 1/4) are not water: a
+    gauge under a structure reads at most the structure's underside, unless water also
+    stands on top of it.
     Droplets and spray above the water column do not count: only the first crossing does
     (above the first wet sample, so a momentarily depleted layer at the bottom is skipped).
 
@@ -137,20 +139,35 @@ class Gauges:
         return np.array(out)
 
     def surface(self, cf, cw):
-        """First height where the fluid fraction falls below 1/2, scanning upward."""
+        """First height where the fluid fraction falls below 1/2, scanning upward.
+
+        A solid (a structure across the gauge line) neither ends the scan nor counts as
+        water: when the sample just above a solid is dry, the surface is the solid's
+        underside (water standing against it); when it is wet (water riding over the
+        structure), the scan goes on above it.
+        """
         room = 1.0 - cw
         solid = room < 0.25
-        phi = np.where(solid, 1.0, cf / np.where(solid, 1.0, room))
-        wet = phi >= 0.5
-        if not wet[~solid].any():
+        phi = np.where(solid, 0.0, cf / np.where(solid, 1.0, room))
+        wet = (phi >= 0.5) & ~solid
+        if not wet.any():
             return np.nan
-        k0 = int(np.argmax(wet))        # a depleted layer at the very bottom does not end the scan
-        dry = np.nonzero(~wet[k0:])[0]
-        if dry.size == 0:
-            return float(self.z[-1])
-        k = k0 + int(dry[0])
-        z0, z1, c0, c1 = self.z[k - 1], self.z[k], phi[k - 1], phi[k]
-        return float(z0 + (c0 - 0.5) * (z1 - z0) / (c0 - c1))
+        k = int(np.argmax(wet))        # a depleted layer at the very bottom does not end the scan
+        nz = len(self.z)
+        while True:
+            while k + 1 < nz and wet[k + 1]:
+                k += 1
+            if k + 1 == nz:
+                return float(self.z[-1])
+            if not solid[k + 1]:       # a wet -> dry crossing in open water: interpolate
+                z0, z1, c0, c1 = self.z[k], self.z[k + 1], phi[k], phi[k + 1]
+                return float(z0 + (c0 - 0.5) * (z1 - z0) / (c0 - c1))
+            top = k + 1                # a solid above the water: skip it
+            while top < nz and solid[top]:
+                top += 1
+            if top == nz or not wet[top]:
+                return float(self.z[k + 1] - 0.5 * (self.z[k + 1] - self.z[k]))   # its underside
+            k = top
 
 
 class WallElevation(Gauges):

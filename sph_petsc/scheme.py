@@ -11,6 +11,18 @@ and p', so by linearity u_{n+1} = u_n + dt(-grad p_{n+1}/rho + nu lap u_n + f) e
 the SMAC identity (10).  Optional, per case: particle shifting after the move (Lind et
 al. 2012), the density-relaxation term in the PPE source (Asai et al. 2012), and the
 wall-contact guard before the move.
+
+Density relaxation (default alpha = 0.02, band 0.01): the divergence-free projection alone
+lets the kernel sum drift; in the violent 20 s sloshing runs the water expanded by 8 % (the
+interior n_i fell to 0.93 n0) and p = 0 bubbles appeared inside it.  Asai's term adds
+-alpha rho/dt^2 (1 - n_i/n0) to the source, only (a) where the kernel support is full (no
+free-surface particle within it: near the surface n_i < n0 is truncation, and relaxing it
+gave a 4 % hydrostatic error) and (b) for the part of |1 - n_i/n0| beyond the band (the
+per-cent changes of n_i in a distorted lattice are not compression; relaxing them made the
+standing wave 2.2 % slow and noisy).  Measured (README, "density relaxation"): box case at
+8 s, interior n/n0 0.98 and pressure noise 280 Pa (off: 0.93 and 1.1 kPa); bare-tank free
+decay 1.1135 s (off: 1.1174 s; theory 1.1133 s).
+
 The flow is computed in the frame of the tank: a harmonic tank motion x_T = A sin(wt)
 enters as the body force f = (A w^2 sin(wt), -g) (DESIGN.md), and walls are at rest.
 """
@@ -53,6 +65,7 @@ class SMACScheme:
         self.n0 = boundary.full_lattice_density(self.dim, self.dx, self.h, self.alpha)
         self.beta = case.physics.free_surface_threshold
         self.relax = case.physics.density_relaxation
+        self.relax_band = case.physics.density_relaxation_band
         self.gamma = case.physics.free_surface_asymmetry
         self.beta_asym = case.physics.free_surface_asymmetry_density
         self.r_contact = case.physics.wall_contact * self.dx
@@ -122,7 +135,14 @@ class SMACScheme:
             row = row.astype(np.int64)
             source = -(rho / dt) * op.divergence(x, u_star, lmat, n, indptr, indices, h, alpha, vol, pairs)
             if self.relax > 0:  # Asai et al. (2012): + alpha rho/dt^2 (n0 - n_i)/n0 in lap p'
-                source[fluid] -= self.relax * rho / dt ** 2 * (1.0 - density[fluid] / self.n0)
+                # only where the support is full: near the free surface n_i < n0 is kernel
+                # truncation, not compression, and relaxing it pulls the surface layer down
+                # and only beyond a dead band: the lattice distortion of an ordinary flow
+                # changes n_i by about a per cent, and relaxing that stiffens the water
+                full = fluid & ~op.touches(n, indptr, indices, row == boundary.DIRICHLET)
+                dev = 1.0 - density[full] / self.n0
+                dev = np.sign(dev) * np.maximum(np.abs(dev) - self.relax_band, 0.0)
+                source[full] -= self.relax * rho / dt ** 2 * dev
             walls = ~fluid
             source[walls] = op.wall_rhs(x, parts.p, kind, n, indptr, indices, h, alpha, vol, eta2, rho,
                                         self.body_force(t + dt), pairs)[walls]
@@ -179,6 +199,7 @@ class SMACScheme:
         op.wall_rhs(parts.x, parts.p, parts.kind, *args, self.vol, self.eta2, self.rho, np.zeros(self.dim))
         op.wall_contact(parts.x, parts.u.copy(), parts.kind, n, indptr, indices, 0.0)
         op.fluid_contact(parts.x, parts.u, parts.kind, n, indptr, indices, 0.0, 0.2)
+        op.touches(n, indptr, indices, np.zeros(parts.n_total, dtype=np.bool_))
         row = np.full(parts.n_total, -2, dtype=np.int64)
         op.ppe_rows(parts.x, parts.kind, row, parts.p, np.zeros(n), *args, self.vol, self.eta2,
                     np.arange(n, dtype=np.int64), 1.0)

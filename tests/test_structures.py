@@ -89,6 +89,24 @@ def test_gauges_and_pressure_probes_read_still_water(comm, shared_tmp):
     assert abs(data[-1, 4] - rho * g * 0.25) < 0.02 * rho * g * 0.30
 
 
+def test_gauge_under_a_structure_reads_its_underside_unless_water_rides_over():
+    """A solid across the gauge line is not water: wet up to a lip at 0.32-0.35 m reads the
+    lip's underside, not its top; water standing on the lip as well reads its own level."""
+    from sph_petsc.probes import Gauges
+
+    case = load_case(os.path.join(CASES, "slosh_l_baffle.yaml"))
+    g = Gauges(case, gauges=[], pressure=[])
+    z = g.z
+    lip = (z >= 0.32) & (z <= 0.35)
+    cw = np.where(lip, 1.0, 0.0)
+    under = np.where(z < 0.32, 1.0, 0.0)
+    assert abs(g.surface(under, cw) - 0.32) < 0.003
+    over = np.where((z < 0.32) | ((z > 0.35) & (z < 0.37)), 1.0, 0.0)
+    assert abs(g.surface(over, cw) - 0.37) < 0.003
+    low = np.where(z < 0.28, 1.0, 0.0)                    # open water below the lip
+    assert abs(g.surface(low, cw) - 0.28) < 0.003
+
+
 @pytest.mark.serial_only
 def test_plot_compare_and_xdmf(tmp_path):
     from sph_petsc import plot
