@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import resource
 import time
 
 import numpy as np
@@ -31,6 +32,20 @@ class BlowUpError(RuntimeError):
 COLLECTIVE_ERRORS = (SolverError, MigrationError, BlowUpError)  # raised on all ranks together
 
 
+def resident_bytes():
+    """This process's resident set size now (Linux /proc; 0 elsewhere)."""
+    try:
+        with open("/proc/self/statm") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
+def peak_resident_bytes():
+    """This process's peak resident set size so far (ru_maxrss is in KiB on Linux)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
 def initial_particles(case, x_lo, x_hi):
     """This rank's share of the initial state: lattice, velocity, hydrostatic pressure."""
     x, kind, pid = geometry.generate(case, x_lo, x_hi)
@@ -46,6 +61,7 @@ class Simulation:
         self.case, self.comm, self.out_dir, self.quiet = case, comm, out_dir, quiet
         self.rank, self.size = comm.Get_rank(), comm.Get_size()
         self.t_created = time.perf_counter()
+        self.rss_start = resident_bytes()   # interpreter, NumPy, PETSc, Numba: before any particle
         if self.rank == 0:
             os.makedirs(out_dir, exist_ok=True)
         comm.Barrier()
@@ -159,6 +175,9 @@ class Simulation:
         if probes:
             probes.close()
         phases = {k: comm.allreduce(v, op=MPI.MAX) for k, v in self.phases.seconds.items()}
+        peak = comm.allreduce(peak_resident_bytes(), op=MPI.SUM)
+        base = comm.allreduce(self.rss_start, op=MPI.SUM)
+        n_all = max(self.n_fluid + self.n_wall, 1)
         its = np.array(its_all) if its_all else np.zeros(1)
         summary.update({
             "steps": step, "t_final": t, "status": "ok" if error is None else f"failed: {error}",
@@ -171,6 +190,9 @@ class Simulation:
             "ppe_setups": self.ppe.setups,
             "ppe_retries": self.ppe.retries,
             "phase_seconds": {k: phases[k] for k in PHASES},
+            # summed over ranks; "per particle" counts the growth above the start-up footprint
+            "peak_memory_bytes": peak, "startup_memory_bytes": base,
+            "peak_memory_bytes_per_particle": (peak - base) / n_all,
             "config": case.to_dict(),
         })
         write_summary(comm, self.out_dir, summary)

@@ -76,3 +76,15 @@ def test_solver_benchmark_smoke(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     table = open(tmp_path / "solvers.md").read()
     assert "BoomerAMG" in table and table.count("\n") >= 4
+
+
+@pytest.mark.serial_only
+def test_profile_benchmark_smoke(tmp_path):
+    proc = run_script(["bench/profile.py", "--smoke", "--out", str(tmp_path)])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    import json
+    raw = json.load(open(tmp_path / "profile_smoke.json"))
+    assert [r["ranks"] for r in raw] == [1, 2]
+    for r in raw:
+        assert 50 < sum(r["shares"].values()) <= 101 * r["ranks"]      # the phases cover the step
+        assert r["peak_bytes"] > 10 * 2 ** 20                          # a real measurement, summed over ranks
