@@ -16,7 +16,9 @@ short runs, for CI):
   Z_sim - Z_exp (Z = x_front / a) over the Martin & Moyce (1952) points,
   ``bench/data/dambreak2d_martin_moyce1952_front.csv`` (a copy of the project's
   ``shared/data`` file), no time shift; the front is
-  the largest x of a fluid particle plus dx/2.
+  the largest x of a fluid particle plus dx/2.  A second error, ``front_rms_gate_shift``,
+  delays the simulation by T = 0.175, the gate-removal lag quoted in the data file's header
+  from the literature (a fixed, published value: nothing is fitted).
 
 Prints a markdown table (particles, steps, wall seconds, error, observed order between
 successive levels and a least-squares order over the ladder), writes it to
@@ -38,6 +40,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 # a copy of ../shared/data/dambreak2d_martin_moyce1952_front.csv (its header cites the source)
 DATA = os.path.join(ROOT, "bench", "data", "dambreak2d_martin_moyce1952_front.csv")
+# the time shift for the experiment's gate removal that the data file's header quotes (the
+# Lethe dam-break-2d example shifts the simulation by +0.175 in T); not fitted here
+GATE_SHIFT_T = 0.175
+ERROR_KEYS = ("pressure_rms", "period", "damping_excess", "front_rms", "front_rms_gate_shift")
 ZETA_LAMINAR = -math.log(0.95) / 20 / (2 * math.pi)   # 5 % amplitude loss in 20 periods
 
 
@@ -112,7 +118,12 @@ def err_dam_break(out, dx, smoke):
     ts, zs = np.array(ts), np.array(zs)
     m = ref[:, 0] <= ts[-1] + 1e-9
     z_sim = np.interp(ref[m, 0], ts, zs)
-    return {"front_rms": float(np.sqrt(np.mean((z_sim - ref[m, 1]) ** 2))), "T_max": float(ts[-1])}
+    # the experiment's gate delay, as the data file's header quotes it from the literature
+    ms = ref[:, 0] <= ts[-1] + GATE_SHIFT_T + 1e-9
+    z_shift = np.interp(ref[ms, 0] - GATE_SHIFT_T, ts, zs)
+    return {"front_rms": float(np.sqrt(np.mean((z_sim - ref[m, 1]) ** 2))),
+            "front_rms_gate_shift": float(np.sqrt(np.mean((z_shift - ref[ms, 1]) ** 2))), "T_max": float(ts[-1]),
+            "front_T": ts.tolist(), "front_Z": zs.tolist()}
 
 
 LADDERS = {
@@ -167,7 +178,7 @@ def main():
              "| case | error | dx [m] | particles | steps | wall [s] | error value | p (successive) | p (ladder) |",
              "|---|---|---|---|---|---|---|---|---|"]
     for name, res in raw.items():
-        keys = [k for k in ("pressure_rms", "period", "damping_excess", "front_rms") if k in res[0]]
+        keys = [k for k in ERROR_KEYS if k in res[0]]
         for key in keys:
             errs = [r.get(key, float("nan")) for r in res]
             dxs = [r["dx"] for r in res]
@@ -185,7 +196,7 @@ def main():
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for name, res in raw.items():
-        for key in [k for k in ("pressure_rms", "period", "damping_excess", "front_rms") if k in res[0]]:
+        for key in [k for k in ERROR_KEYS if k in res[0]]:
             w = [r["wall_seconds"] for r in res]
             e = [abs(r.get(key, float("nan"))) for r in res]
             ax.loglog(w, e, "o-", label=f"{name}: {key}")
@@ -195,6 +206,20 @@ def main():
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(os.path.join(args.out, "accuracy.png"), dpi=120)
+    if "dam_break" in raw:   # the surge fronts against the experiment
+        ref = np.array([r for r in np.loadtxt(DATA, delimiter=",", comments="#", dtype=str) if r[0] != "T"],
+                       dtype=float)
+        fig, ax = plt.subplots(figsize=(6, 4))
+        ax.plot(ref[:, 0], ref[:, 1], "ks", label="Martin & Moyce 1952")
+        for r in raw["dam_break"]:
+            if "front_T" in r:
+                ax.plot(r["front_T"], r["front_Z"], "-", label=f"dx = {r['dx']} m")
+        ax.set_xlabel("T = t sqrt(2g/a)")
+        ax.set_ylabel("Z = front x / a")
+        ax.set_title("2D dam break, surge front (no time shift)")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(os.path.join(args.out, "dam_break_front.png"), dpi=120)
     print(os.path.join(args.out, "accuracy.md"))
 
 
