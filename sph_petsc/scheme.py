@@ -10,7 +10,10 @@ The same (kernel-corrected, see operators.pressure_acceleration) gradient is use
 and p', so by linearity u_{n+1} = u_n + dt(-grad p_{n+1}/rho + nu lap u_n + f) exactly:
 the SMAC identity (10).  Optional, per case: particle shifting after the move (Lind et
 al. 2012), the density-relaxation term in the PPE source (Asai et al. 2012), and the
-wall-contact guard before the move.
+wall-contact guard before the move, which also removes any part of the shifting
+displacement toward a wall particle within the guard radius (without that, a particle
+of a thin sheet climbing a wall at exact resonance was shifted into the wall face:
+study_bare, t = 18.1 s, 2026-12-14).
 
 Density relaxation (default alpha = 0.02, band 0.01): the divergence-free projection alone
 lets the kernel sum drift; in the violent 20 s sloshing runs the water expanded by 8 % (the
@@ -181,7 +184,10 @@ class SMACScheme:
             parts.x = x[:n].copy()
             parts.x[fluid] += dt * u_new[fluid]
             if self.shift > 0:
-                parts.x += op.shifting(grad_c, u_new, own_kind, surface, n, h, dt, self.shift)
+                dr = op.shifting(grad_c, u_new, own_kind, surface, n, h, dt, self.shift)
+                if self.r_contact > 0:   # the wall guard holds for the shift too (README, limitations)
+                    op.wall_contact(x, dr, kind, n, indptr, indices, self.r_contact)
+                parts.x += dr
             speed2 = float((u_new[fluid] ** 2).sum(axis=1).max()) if fluid.any() else 0.0
         return parts, StepStats(its, int((surface & fluid).sum()), np.sqrt(speed2))
 
