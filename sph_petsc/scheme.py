@@ -11,9 +11,11 @@ and p', so by linearity u_{n+1} = u_n + dt(-grad p_{n+1}/rho + nu lap u_n + f) e
 the SMAC identity (10).  Optional, per case: particle shifting after the move (Lind et
 al. 2012), the density-relaxation term in the PPE source (Asai et al. 2012), and the
 wall-contact guard before the move, which also removes any part of the shifting
-displacement toward a wall particle within the guard radius (without that, a particle
-of a thin sheet climbing a wall at exact resonance was shifted into the wall face:
-study_bare, t = 18.1 s, 2026-12-14).
+displacement toward a wall particle within the guard radius (shifting is not a
+velocity, so the guard on u_{n+1} alone let it push particles toward a wall; without it
+the bare tank forced at its own period stopped at t = 18.1 s with a fluid particle past
+the wall face, with it the same run completes 20 s; being chaotic, the two runs do not
+prove that this particle was shifted, only that the guard closes that path).
 
 Density relaxation (default alpha = 0.02, band 0.01): the divergence-free projection alone
 lets the kernel sum drift; in the violent 20 s sloshing runs the water expanded by 8 % (the
