@@ -38,10 +38,10 @@ structures:
 probes:
   wall_gauges: [0.025, 0.775]
   gauges:
-    - {x: 0.005, name: left_wall}
+    - {x: 0.005, name: left_wall}      # behind the plate: reads the plate's underside (z = 0.19 m)
     - {x: 0.20, name: x020}
     - {x: 0.40, name: centre}
-    - {x: 0.795, name: right_wall}
+    - {x: 0.795, name: right_wall}     # likewise
   pressure:
     - {at: [0.02, 0.05], name: left_plate_z005}
     - {at: [0.02, 0.29], name: left_plate_z029}
