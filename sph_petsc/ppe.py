@@ -70,7 +70,14 @@ class PPESolver:
         return ksp
 
     def assemble(self, indptr, cols, vals):
-        """Build the distributed matrix from this rank's rows (global column numbers)."""
+        """Build the distributed matrix from this rank's rows (global column numbers).
+
+        Without preconditioner reuse the KSP is reset first, which frees the last step's
+        BoomerAMG hierarchy and matrix before the new matrix is built: the peak memory then
+        holds one system, not two (measured by bench/profile.py).
+        """
+        if self.pc_reuse == 0:
+            self.ksp.reset()
         if self.A is not None:
             self.A.destroy()
         n = len(indptr) - 1

@@ -156,6 +156,7 @@ class SMACScheme:
             a_ptr, a_cols, a_vals, rhs = op.ppe_rows(x, kind, row, dirichlet, source, n, indptr, indices,
                                                      h, alpha, vol, eta2, own_num, self.fixed_diag, pairs)
             self.ppe.assemble(a_ptr, a_cols, a_vals)
+            del a_ptr, a_cols, a_vals   # PETSc holds its own copy: free these before the solve
         with ph("ppe_solve"):
             sol, its = self.ppe.solve(rhs)
         with ph("operators"):
