@@ -146,21 +146,21 @@ class NeighbourSearch:
 
         Returns
         -------
-        indptr : (n_query+1,) int64,  indices : (nnz,) int64 into ``x``; pairs with
+        indptr : (n_query+1,) int64,  indices : (nnz,) int32 into ``x``; pairs with
         ``|r_ij| < radius``.
         """
         n, dim = x.shape
         indptr = np.zeros(n_query + 1, dtype=np.int64)
         if n == 0 or n_query == 0:
-            return indptr, np.zeros(0, dtype=np.int64)
+            return indptr, np.zeros(0, dtype=np.int32)
         lo_cell, ncell, start, order, xs = _prepare(x, pid, self.radius)
         scan = _scan2 if dim == 2 else _scan3
         args = (x, xs, n_query, lo_cell, self.radius, ncell, start, order, self.radius ** 2, indptr)
         cap = max(self._capacity, 8 * n_query)
-        indices = np.empty(cap, dtype=np.int64)
+        indices = np.empty(cap, dtype=np.int32)   # local indices: int32 halves the largest array
         nnz = scan(*args, indices)
         if nnz > cap:  # first call, or the flow compressed: once more with the exact size
-            indices = np.empty(nnz, dtype=np.int64)
+            indices = np.empty(nnz, dtype=np.int32)
             scan(*args, indices)
         self._capacity = int(1.1 * nnz) + 16
         return indptr, indices[:nnz]

@@ -157,6 +157,7 @@ class SMACScheme:
                                                      h, alpha, vol, eta2, own_num, self.fixed_diag, pairs)
             self.ppe.assemble(a_ptr, a_cols, a_vals)
             del a_ptr, a_cols, a_vals   # PETSc holds its own copy: free these before the solve
+            pairs = (None, pairs[1], None)   # only the gradient kernel is used after the solve
         with ph("ppe_solve"):
             sol, its = self.ppe.solve(rhs)
         with ph("operators"):
