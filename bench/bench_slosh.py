@@ -16,7 +16,8 @@ import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PHASES = ("neighbours", "halo", "operators", "ppe_assembly", "ppe_solve", "output")
+sys.path.insert(0, ROOT)
+from sph_petsc.timing import PHASES  # noqa: E402
 
 
 def run(ranks, steps, out, extra):

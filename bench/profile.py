@@ -24,8 +24,7 @@ import tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 from accuracy import run_case, write_results  # noqa: E402
-
-PHASES = ("neighbours", "halo", "operators", "ppe_assembly", "ppe_solve", "output")
+from sph_petsc.timing import PHASES  # noqa: E402
 
 
 def cases(small_steps, large_steps):

@@ -10,9 +10,8 @@ whole step, and the effect on the result: the largest pressure difference agains
 first configuration at the end, relative to rho g h (every configuration solves to the same
 ``-ksp_rtol``, so it should stay near that tolerance).  Writes ``OUT/solvers.md``.
 
-The slosh window is the first 400 steps, the calm start.  Over the whole 20 s run the
-violent phase changes the picture: there a reused preconditioner often fails and is rebuilt
-(README, "Performance and accuracy"), which is why the default rebuilds every step.
+The slosh window is the first 400 steps, the calm start; whole 20 s runs with and without
+reuse are compared in the README ("Performance and accuracy").
 """
 
 import argparse
