@@ -1,10 +1,17 @@
 """Slab decomposition along x: ownership, migration, halo exchange, rebalancing.
 
-Rank r owns the particles with ``bounds[r] <= x < bounds[r+1]`` (``bounds[0] = -inf``,
-``bounds[P] = +inf``; a slab may be empty or even of zero width).  Two slabs are
-*partners* when the gap between them is less than the kernel support: they exchange
-halos, and a particle can only migrate between partners in one step (it would have to
-move further than the support, which :class:`MigrationError` reports as a blow-up).
+Rank r's slab is ``bounds[r] <= x < bounds[r+1]`` (``bounds[0] = -inf``, ``bounds[P] =
++inf``; a slab may be empty or even of zero width).  Ownership is lazy, as in the Verlet
+skin of molecular dynamics: a rank keeps a particle while it stays within ``skin`` of its
+slab, and only when some particle anywhere has gone further do all particles outside
+their slab migrate, in one exchange.  The halo is widened by the skin to stay complete.
+Between migrations the owned sets, hence the PETSc row layout of the PPE, do not change,
+which is what lets a preconditioner be reused (``solver.pc_reuse``): with strict
+ownership a particle crossed the middle of the sloshing tank almost every step, and half
+of the 20 000 steps had to rebuild BoomerAMG for a new layout.  Two slabs are *partners*
+when the gap between them is less than the support plus twice the skin: they exchange
+halos, and a particle can only migrate between partners (it would have to move further
+than that, which :class:`MigrationError` reports as a blow-up).
 Partner traffic uses an MPI distributed-graph communicator and neighbourhood
 collectives, so the cost per step does not grow with the total number of ranks; a
 rebalance (rare) uses one global ``Alltoallv``.
@@ -27,11 +34,13 @@ class MigrationError(RuntimeError):
 
 
 class SlabDecomposition:
-    def __init__(self, comm, dim, support, x_lo, x_hi, imbalance_tol=0.10):
+    def __init__(self, comm, dim, support, x_lo, x_hi, imbalance_tol=0.10, skin=0.0):
         self.comm = comm
         self.rank, self.size = comm.Get_rank(), comm.Get_size()
         self.dim = dim
         self.support = support * (1.0 + 1e-9)
+        self.skin = float(skin)
+        self.n_migrations = 0
         self.imbalance_tol = imbalance_tol
         self.n_rebalance = 0
         edges = np.linspace(x_lo, x_hi, self.size + 1)
@@ -45,7 +54,7 @@ class SlabDecomposition:
         lo, hi = self.bounds[:-1], self.bounds[1:]
         me = self.rank
         gap = np.maximum(np.maximum(lo - hi[me], lo[me] - hi), 0.0)
-        self.partners = [q for q in range(self.size) if q != me and gap[q] < self.support]
+        self.partners = [q for q in range(self.size) if q != me and gap[q] < self.support + 2 * self.skin]
         if hasattr(self, "graph") and self.graph is not None:
             self.graph.Free()
         self.graph = None
@@ -82,7 +91,8 @@ class SlabDecomposition:
 
     # -- migration ---------------------------------------------------------------------
     def migrate(self, parts: Particles) -> Particles:
-        """Send owned particles that left the slab to their new owner (a partner)."""
+        """If any particle (on any rank) is further than the skin outside its owner's slab,
+        send every owned particle that is outside its slab to the slab's rank (a partner)."""
         parts.drop_ghosts()
         if self.size == 1:
             if not np.all(np.isfinite(parts.x)):
@@ -94,8 +104,12 @@ class SlabDecomposition:
         if self.comm.allreduce(bad, op=MPI.LOR):
             raise MigrationError("a particle moved further than the kernel support in one step "
                                  "(or its position is not finite): the run has blown up")
-        if not self.comm.allreduce(bool(leaving.any()), op=MPI.LOR):
+        lo, hi = self.slab
+        x0 = parts.x[:, 0]
+        outside = bool(np.any((x0 < lo - self.skin) | (x0 >= hi + self.skin)))
+        if not self.comm.allreduce(outside, op=MPI.LOR):
             return parts
+        self.n_migrations += 1
         chunks = [parts.pack(np.nonzero(dest == q)[0]) for q in self.partners]
         recv, _ = self._neighbour_exchange(chunks, parts.ncols())
         return Particles.concatenate([parts.select(np.nonzero(~leaving)[0]),
@@ -103,13 +117,14 @@ class SlabDecomposition:
 
     # -- halo ------------------------------------------------------------------------
     def exchange_halo(self, parts: Particles) -> None:
-        """Append as ghosts every partner particle within the support of this slab."""
+        """Append as ghosts every partner particle within support + skin of this slab
+        (a partner's owned particles reach up to the skin beyond its slab)."""
         parts.drop_ghosts()
         self._halo = None
         if self.size == 1:
             return
         x0 = parts.x[:, 0]
-        rs = self.support
+        rs = self.support + self.skin
         send_idx = []
         for q in self.partners:
             lo, hi = self.bounds[q], self.bounds[q + 1]

@@ -67,7 +67,8 @@ class Simulation:
         comm.Barrier()
         dx, n_layers = case.particles.spacing, case.particles.layers
         x_lo, x_hi = -n_layers * dx, case.tank.size[0] + n_layers * dx
-        self.decomp = SlabDecomposition(comm, case.dim, SUPPORT * case.particles.h, x_lo, x_hi)
+        # skin of one spacing: a particle at 1 m/s crosses it in 10 steps of 1 ms (decomposition)
+        self.decomp = SlabDecomposition(comm, case.dim, SUPPORT * case.particles.h, x_lo, x_hi, skin=dx)
         a, b = self.decomp.slab
         parts = initial_particles(case, a, b)
         self.parts = self.decomp.maybe_rebalance(parts, dx / 4, force=True)
@@ -187,6 +188,7 @@ class Simulation:
             "max_speed": max_speed, "n_fluid_final": self._global_fluid(),
             "max_wall_elevation_left": float(max_elev[0]), "max_wall_elevation_right": float(max_elev[1]),
             "rebalances": self.decomp.n_rebalance,
+            "migrations": self.decomp.n_migrations,
             "ppe_setups": self.ppe.setups,
             "ppe_retries": self.ppe.retries,
             "phase_seconds": {k: phases[k] for k in PHASES},

@@ -31,10 +31,11 @@ def gather_ids(comm, parts):
     return np.sort(np.concatenate(ids))
 
 
-def test_migration_conserves_particles_over_many_steps(comm):
+@pytest.mark.parametrize("skin", [0.0, 0.01])
+def test_migration_conserves_particles_over_many_steps(comm, skin):
     n = 3000
     parts, _ = random_particles(comm, n, seed=3)
-    dec = SlabDecomposition(comm, 2, SUPPORT, 0.0, 1.0)
+    dec = SlabDecomposition(comm, 2, SUPPORT, 0.0, 1.0, skin=skin)
     parts = dec.maybe_rebalance(parts, 0.0025, force=True)
     rng = np.random.default_rng(100 + comm.Get_rank())
     drift = 0.004  # per step, well under the support: a strong flow to the right
@@ -43,7 +44,7 @@ def test_migration_conserves_particles_over_many_steps(comm):
         parts = dec.migrate(parts)
         parts = dec.maybe_rebalance(parts, 0.0025)
         lo, hi = dec.slab
-        ok = bool(np.all((parts.x[:, 0] >= lo) & (parts.x[:, 0] < hi)))
+        ok = bool(np.all((parts.x[:, 0] >= lo - skin) & (parts.x[:, 0] < hi + skin)))
         assert comm.allreduce(ok, op=MPI.LAND)
     assert np.array_equal(gather_ids(comm, parts), np.arange(n))
     if comm.Get_size() > 1:
@@ -65,6 +66,32 @@ def test_halo_is_complete_and_updates(comm):
     field[parts.n_owned:] = -1.0
     dec.update_ghosts(field)
     assert np.array_equal(field[parts.n_owned:], ghosts * 2.0)
+
+
+def test_halo_is_complete_with_a_skin(comm):
+    """Lazy ownership: after drifts smaller than the skin no particle migrates, yet every
+    particle within the support of an owned particle is on its rank (owned or ghost)."""
+    n, skin = 2000, 0.01
+    parts, _ = random_particles(comm, n, seed=11)
+    dec = SlabDecomposition(comm, 2, SUPPORT, 0.0, 1.0, skin=skin)
+    parts = dec.maybe_rebalance(parts, 0.0025, force=True)
+    rng = np.random.default_rng(7 + comm.Get_rank())
+    n_mig = dec.n_migrations
+    parts.x[:, 0] += rng.uniform(-0.99 * skin, 0.99 * skin, parts.n_owned)
+    parts = dec.migrate(parts)
+    assert dec.n_migrations == n_mig   # nothing went further than the skin
+    dec.exchange_halo(parts)
+    x_all = np.concatenate(comm.allgather(parts.x[:parts.n_owned]))
+    id_all = np.concatenate(comm.allgather(parts.pid[:parts.n_owned]))
+    local = set(parts.pid.tolist())
+    for i in range(parts.n_owned):
+        near = np.abs(x_all - parts.x[i]).max(axis=1) < SUPPORT
+        near &= np.hypot(*(x_all - parts.x[i]).T) < SUPPORT
+        assert set(id_all[near].tolist()) <= local
+    if comm.Get_size() > 1:
+        lo, hi = dec.slab   # some particle is owned outside its slab, within the skin
+        x0 = parts.x[:parts.n_owned, 0]
+        assert comm.allreduce(bool(np.any((x0 < lo) | (x0 >= hi))), op=MPI.LOR)
 
 
 def test_empty_slab(comm):
