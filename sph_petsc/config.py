@@ -99,6 +99,7 @@ class Physics:
     fluid_contact: float = 0.8        # fluid-fluid collision radius / dx (0 = off), see operators.fluid_contact
     restitution: float = 0.2          # restitution coefficient of the fluid-fluid collision
     shifting: float = 6.0             # A of the particle shifting D = A h |u| dt (Lind et al. 2012); 0 = off
+    shifting_correction: bool = False  # Taylor-correct u and p of shifted particles (Lind et al. 2012, eq. 23)
     density_relaxation: float = 0.02  # alpha of the density-invariance term in the PPE (Asai et al. 2012); 0 = off
     density_relaxation_band: float = 0.01  # |1 - n/n0| below this is not relaxed
     cfl: float = 0.25                 # warn when dt > cfl * h / max|u|

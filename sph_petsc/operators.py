@@ -418,6 +418,61 @@ def shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
+def _shift_correction(x, u, p, kind, lmat, dr, correct_p, n_rows, indptr, indices, gk):
+    dim = x.shape[1]
+    du = np.zeros((n_rows, dim))
+    dp = np.zeros(n_rows)
+    gu = np.zeros((dim, dim))
+    gp = np.zeros(dim)
+    for i in range(n_rows):
+        if kind[i] != FLUID:
+            continue
+        moved = 0.0
+        for d in range(dim):
+            moved += dr[i, d] * dr[i, d]
+        if moved == 0.0:
+            continue
+        gu[:] = 0.0   # G_ac = sum_j V_j (u_j - u_i)_a (grad_i W_ij)_c, likewise for p
+        gp[:] = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            f = gk[k]
+            dpj = p[j] - p[i]
+            for c in range(dim):
+                t = f * (x[i, c] - x[j, c])
+                gp[c] += dpj * t
+                for a in range(dim):
+                    gu[a, c] += (u[j, a] - u[i, a]) * t
+        for c in range(dim):   # (L_i^T dr)_e = sum_c dr_c L_ce, then dot with G rows
+            s = 0.0
+            for e in range(dim):
+                s += dr[i, e] * lmat[i, e, c]
+            if correct_p[i]:
+                dp[i] += s * gp[c]
+            for a in range(dim):
+                du[i, a] += s * gu[a, c]
+    return du, dp
+
+
+def shift_correction(x, u, p, kind, lmat, dr, correct_p, n_rows, indptr, indices, h, alpha, vol, pairs=None):
+    """First-order Taylor correction of the flow variables of shifted particles
+    (Lind, Xu, Stansby & Rogers 2012, eq. 23; Xu, Stansby & Laurence 2009):
+
+        u_i' = u_i + (dr_i . grad) u_i,     p_i' = p_i + dr_i . grad p_i,
+
+    with the kernel-corrected gradients of :func:`pressure_acceleration`
+    (grad f_i = L_i sum_j V_j (f_j - f_i) grad_i W_ij, over fluid and wall neighbours).
+    Shifting moves a particle without changing its velocity, i.e. it hands the particle's
+    velocity to a place where the flow has another one: an error of |dr| |grad u| per step,
+    largest in shear layers and at the corners of structures.  The correction removes its
+    first-order part.  ``correct_p`` selects the rows whose pressure is corrected (not the
+    free surface, whose p = 0 is a boundary condition).  Returns (du, dp) for the owned rows.
+    """
+    gk = pairs[1] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, 0.0)[1]
+    return _shift_correction(x, u, p, kind, lmat, dr, correct_p, n_rows, indptr, indices, gk)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
 def touches(n_rows, indptr, indices, flag):
     """out_i = True when a neighbour j of i (or i itself) has flag_j: e.g. the particles
     whose kernel support reaches a free-surface particle."""

@@ -77,6 +77,7 @@ class SMACScheme:
         self.r_fluid = case.physics.fluid_contact * self.dx
         self.restitution = case.physics.restitution
         self.shift = case.physics.shifting
+        self.shift_correct = case.physics.shifting_correction
         self.w_dx = w(self.dx, self.h, self.alpha)
         self.neighbours = NeighbourSearch(self.support)
         # with a reused preconditioner the PPE keeps one row per owned particle, so that its
@@ -182,15 +183,27 @@ class SMACScheme:
                 u_new += op.fluid_contact(x, u_star, kind, n, indptr, indices, self.r_fluid, self.restitution)
             if self.r_contact > 0:
                 op.wall_contact(x, u_new, kind, n, indptr, indices, self.r_contact)
+            dr = None
+            if self.shift > 0:
+                dr = op.shifting(grad_c, u_new, own_kind, surface, n, h, dt, self.shift)
+                if self.r_contact > 0:   # the wall guard holds for the shift too (README, limitations)
+                    op.wall_contact(x, dr, kind, n, indptr, indices, self.r_contact)
+        if dr is not None and self.shift_correct:
+            with ph("halo"):   # the gradients need u_{n+1} on the ghosts (after the contacts)
+                decomp.update_ghosts(u_star)
+            with ph("operators"):
+                p_next = parts.p + p_prime   # p_{n+1} on owned and ghost particles
+                du, dp = op.shift_correction(x, u_star, p_next, kind, lmat, dr, unknown, n, indptr, indices,
+                                             h, alpha, vol, pairs)
+                u_new += du
+                own += dp
+        with ph("operators"):
             parts.drop_ghosts()
             parts.u = u_new
             parts.p = parts.p + own
             parts.x = x[:n].copy()
             parts.x[fluid] += dt * u_new[fluid]
-            if self.shift > 0:
-                dr = op.shifting(grad_c, u_new, own_kind, surface, n, h, dt, self.shift)
-                if self.r_contact > 0:   # the wall guard holds for the shift too (README, limitations)
-                    op.wall_contact(x, dr, kind, n, indptr, indices, self.r_contact)
+            if dr is not None:
                 parts.x += dr
             speed2 = float((u_new[fluid] ** 2).sum(axis=1).max()) if fluid.any() else 0.0
         return parts, StepStats(its, int((surface & fluid).sum()), np.sqrt(speed2))
@@ -210,6 +223,8 @@ class SMACScheme:
         op.wall_contact(parts.x, parts.u.copy(), parts.kind, n, indptr, indices, 0.0)
         op.fluid_contact(parts.x, parts.u, parts.kind, n, indptr, indices, 0.0, 0.2)
         op.touches(n, indptr, indices, np.zeros(parts.n_total, dtype=np.bool_))
+        op.shift_correction(parts.x, parts.u, parts.p, parts.kind, lmat, np.zeros((n, self.dim)),
+                            np.ones(n, dtype=np.bool_), *args, self.vol)
         row = np.full(parts.n_total, -2, dtype=np.int64)
         op.ppe_rows(parts.x, parts.kind, row, parts.p, np.zeros(n), *args, self.vol, self.eta2,
                     np.arange(n, dtype=np.int64), 1.0)

@@ -68,6 +68,31 @@ def test_pressure_gradient_of_linear_field_is_exact(dim):
 
 
 @pytest.mark.parametrize("dim", [2, 3])
+def test_shift_correction_is_exact_for_linear_fields(dim):
+    """The Taylor correction of shifted particles moves u and p along linear fields exactly:
+    u(x + dr) = u(x) + G dr, on every row of a jittered block (the gradient is corrected);
+    rows not flagged for pressure correction keep their pressure."""
+    n_side = 12 if dim == 2 else 8
+    x = block(dim, n_side, jitter=0.2)
+    n, ip, ind, alpha, vol = build(x)
+    rng = np.random.default_rng(4)
+    g = rng.normal(size=(dim, dim))
+    u = x @ g.T + 0.3
+    grad = rng.normal(size=dim) * 1000.0
+    p = x @ grad + 50.0
+    dr = rng.uniform(-0.05, 0.05, (n, dim)) * DX
+    dr[::7] = 0.0   # rows that did not shift
+    correct_p = np.ones(n, dtype=np.bool_)
+    correct_p[::3] = False
+    kind = np.zeros(n, dtype=np.int8)
+    lmat = op.kernel_correction(x, n, ip, ind, H, alpha, vol)
+    du, dp = op.shift_correction(x, u, p, kind, lmat, dr, correct_p, n, ip, ind, H, alpha, vol)
+    assert np.allclose(du, dr @ g.T, rtol=0, atol=1e-9 * np.abs(g).max() * DX)
+    assert np.allclose(dp[correct_p], (dr @ grad)[correct_p], rtol=0, atol=1e-9 * np.abs(grad).max() * DX)
+    assert np.all(dp[~correct_p] == 0.0)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
 def test_laplacian_of_quadratic_interior(dim):
     """Brookshaw/Cleary pair Laplacian (seed eq. 15) of |x|^2 is 2D within 3 % inside a lattice.
 
