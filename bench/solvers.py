@@ -29,8 +29,8 @@ from accuracy import run_case, write_results  # noqa: E402
 AMG_TUNED = ["solver.petsc_options={pc_hypre_boomeramg_coarsen_type: HMIS, pc_hypre_boomeramg_interp_type: ext+i, "
              "pc_hypre_boomeramg_strong_threshold: 0.5, pc_hypre_boomeramg_agg_nl: 1}"]
 CONFIGS = [
-    ("CG + BoomerAMG, rebuilt every step (default)", ["solver.pc_reuse=0"]),
-    ("CG + BoomerAMG, reused <= 10 steps", ["solver.pc_reuse=10"]),
+    ("CG + BoomerAMG, rebuilt every step", ["solver.pc_reuse=0"]),
+    ("CG + BoomerAMG, reused <= 10 steps (default)", ["solver.pc_reuse=10"]),
     ("CG + BoomerAMG, reused <= 10 steps, previous p' as guess", ["solver.pc_reuse=10", "solver.initial_guess=previous"]),
     ("CG + BoomerAMG tuned (HMIS, ext+i, theta 0.5, agg 1), every step", ["solver.pc_reuse=0"] + AMG_TUNED),
     ("CG + BoomerAMG tuned, reused <= 10 steps", ["solver.pc_reuse=10"] + AMG_TUNED),

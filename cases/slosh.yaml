@@ -26,10 +26,11 @@ motion:
   amplitude: 0.0033
   period: 1.1363
 physics:
-  # The defaults, written out: particle shifting (Lind et al. 2012, A = 6, with its
-  # anti-clustering term) and the fluid-fluid collision guard (0.8 dx, e = 0.2).  Without
-  # the collision guard the run failed at 4.4 s, without either at 2.3 s (see README).
-  shifting: 6.0
+  # The defaults, written out: particle shifting (Lind et al. 2012, A = 2, with its
+  # anti-clustering term; README "Choosing the shifting coefficient") and the fluid-fluid
+  # collision guard (0.8 dx, e = 0.2).  Without the collision guard the run failed at
+  # 4.4 s, without either at 2.3 s (see README).
+  shifting: 2.0
   fluid_contact: 0.8
   restitution: 0.2
 solver:

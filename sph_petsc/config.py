@@ -98,7 +98,7 @@ class Physics:
     wall_contact: float = 0.9         # contact guard radius / dx (0 = off), see operators.wall_contact
     fluid_contact: float = 0.8        # fluid-fluid collision radius / dx (0 = off), see operators.fluid_contact
     restitution: float = 0.2          # restitution coefficient of the fluid-fluid collision
-    shifting: float = 6.0             # A of the particle shifting D = A h |u| dt (Lind et al. 2012); 0 = off
+    shifting: float = 2.0             # A of the particle shifting D = A h |u| dt (Lind et al. 2012); 0 = off
     shifting_correction: bool = False  # Taylor-correct u and p of shifted particles (Lind et al. 2012, eq. 23)
     density_relaxation: float = 0.02  # alpha of the density-invariance term in the PPE (Asai et al. 2012); 0 = off
     density_relaxation_band: float = 0.01  # |1 - n/n0| below this is not relaxed
@@ -109,7 +109,7 @@ class Physics:
 class Solver:
     rtol: float = 1.0e-8              # PPE relative residual tolerance (-ksp_rtol)
     max_it: int = 500                 # PPE iteration limit (-ksp_max_it)
-    pc_reuse: int = 0                 # reuse the preconditioner for up to this many steps (0 = rebuild each step)
+    pc_reuse: int = 10                # reuse the preconditioner for up to this many steps (0 = rebuild each step)
     initial_guess: Literal["zero", "previous"] = "zero"   # PPE initial guess: zero, or the previous step's p'
     petsc_options: dict = field(default_factory=dict)   # further PETSc defaults, e.g. {pc_hypre_boomeramg_strong_threshold: 0.5}
 

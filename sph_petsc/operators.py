@@ -467,6 +467,8 @@ def shift_correction(x, u, p, kind, lmat, dr, correct_p, n_rows, indptr, indices
     largest in shear layers and at the corners of structures.  The correction removes its
     first-order part.  ``correct_p`` selects the rows whose pressure is corrected (not the
     free surface, whose p = 0 is a boundary condition).  Returns (du, dp) for the owned rows.
+    Off by default (``physics.shifting_correction``): measured on the box-baffle case it
+    made the velocity and pressure noise worse, not better (scheme.py's docstring).
     """
     gk = pairs[1] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, 0.0)[1]
     return _shift_correction(x, u, p, kind, lmat, dr, correct_p, n_rows, indptr, indices, gk)

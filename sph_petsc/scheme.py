@@ -28,6 +28,20 @@ standing wave 2.2 % slow and noisy).  Measured (README, "density relaxation"): b
 8 s, interior n/n0 0.98 and pressure noise 280 Pa (off: 0.93 and 1.1 kPa); bare-tank free
 decay 1.1135 s (off: 1.1174 s; theory 1.1133 s).
 
+Shifting coefficient (default A = 2, Lind et al.'s range is 1-6): shifting is a
+regularisation, not physics, so the default is the smallest A at which the results stop
+depending on it.  Measured on 20 s forced runs (README, "Choosing the shifting
+coefficient"): the box-baffle wall rise in 10-20 s is 5.3/5.1 cm at A = 6, 6.7/6.4 at 4,
+8.7/9.5 at 2 and 8.8/8.5 at 1, i.e. A = 6 added numerical damping that the study had read
+as suppression by the box; the velocity noise (bench/particle_quality.py) falls from 0.098
+to 0.05 m/s between A = 6 and A <= 2, where it levels off, and the bare tank (15.3/15.4 cm
+against 15.7/14.7 cm) and the free-decay period (1.1188 s against 1.1182 s) barely move.
+All three configurations complete 20 s at A = 2 and at A = 1.  The Taylor correction of the
+shifted particles' u and p (``physics.shifting_correction``, Lind et al. 2012, eq. 23) is
+off: on the box case at A = 6 it raised the velocity noise from 0.098 to 0.127 m/s and the
+pressure noise from 444 to 616 Pa, and at A = 2 from 0.051 to 0.060 m/s (a likely reason,
+not tested: the gradient of a noisy field feeds the noise back).
+
 The flow is computed in the frame of the tank: a harmonic tank motion x_T = A sin(wt)
 enters as the body force f = (A w^2 sin(wt), -g) (DESIGN.md), and walls are at rest.
 """

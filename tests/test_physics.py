@@ -57,8 +57,14 @@ def crossings(t, s, up=True):
 def test_standing_wave_first_period(comm, shared_tmp):
     """First-mode period within 2 % of linear theory, T1 = 1.1133 s (L = 0.8 m, h = 0.3 m).
 
-    Measured over the first period only (t <= 1.25 s), to keep the test short; the
-    free-decay fit over 4 periods is ``sph_petsc.tools.natural_period`` (README).
+    Measured over the first period only (t <= 1.25 s), to keep the test short, on the
+    antisymmetric part of the end-wall elevations, (eta_L - eta_R) / 2: the first mode is
+    antisymmetric, while the second-order bound harmonic of a standing wave (~cos 2kx cos
+    2wt) and the even modes are symmetric, and they shift the crossings of the two walls in
+    opposite directions.  Measured at A = 2 (this version's shifting): per-wall up-crossings
+    1.1438 and 1.0940 s (+2.7 % / -1.7 %), antisymmetric part 1.1194 s (+0.5 %), and the
+    symmetric part is 15 % of the first mode's amplitude (checked below to stay under 25 %).
+    The free-decay fit over 4 periods is ``sph_petsc.tools.natural_period`` (README).
     """
     case, s = run(comm, shared_tmp, "standing_wave", ["time.t_end=1.25", "output.snapshots=false"])
     t1 = linear_period(case)
@@ -66,11 +72,12 @@ def test_standing_wave_first_period(comm, shared_tmp):
     with open(os.path.join(shared_tmp, "wall_elevation.csv")) as fh:
         rows = np.array([[float(v) for v in r] for r in list(csv.reader(fh))[1:]])
     t, left, right = rows.T
-    # eta(0) = a sin(wt), eta(L) = -a sin(wt): down-crossing at T/2, up-crossing at T
-    for s_ in (left, -right):
-        half = crossings(t, s_, up=False)
-        full = crossings(t[t > 0.1], s_[t > 0.1], up=True)
-        assert len(half) >= 1 and len(full) >= 1
-        assert abs(2 * half[0] / t1 - 1) < 0.02, 2 * half[0]
-        assert abs(full[0] / t1 - 1) < 0.02, full[0]
+    # first mode: eta(0) = a sin(wt), eta(L) = -a sin(wt): down-crossing at T/2, up-crossing at T
+    odd, even = (left - right) / 2, (left + right) / 2
+    half = crossings(t, odd, up=False)
+    full = crossings(t[t > 0.1], odd[t > 0.1], up=True)
+    assert len(half) >= 1 and len(full) >= 1
+    assert abs(2 * half[0] / t1 - 1) < 0.02, 2 * half[0]
+    assert abs(full[0] / t1 - 1) < 0.02, full[0]
+    assert np.abs(even).max() < 0.25 * np.abs(odd).max()
     assert 0.7 * case.initial.amplitude < left.max() < 1.3 * case.initial.amplitude
