@@ -27,7 +27,7 @@ motion:
   type: harmonic
   axis: x
   amplitude: 0.0033
-  period: 1.1843   # measured: natural_period (see header), this version
+  period: 1.1943   # measured: natural_period (see header), this version
 structures:
   - {type: box, name: box_left, lo: [0.05, 0.10], hi: [0.15, 0.20]}
   - {type: box, name: box_right, lo: [0.65, 0.10], hi: [0.75, 0.20]}

@@ -29,7 +29,7 @@ motion:
   type: harmonic
   axis: x
   amplitude: 0.0033
-  period: 1.0724   # measured: natural_period (see header), this version
+  period: 1.0754   # measured: natural_period (see header), this version
 structures:
   - {type: plate, name: L_left_wall, points: [[0.01, 0.20], [0.01, 0.335]], thickness: 0.02}
   - {type: plate, name: L_left_lip, points: [[0.0, 0.335], [0.115, 0.335]], thickness: 0.03}

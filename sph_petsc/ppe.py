@@ -72,12 +72,16 @@ class PPESolver:
     def assemble(self, indptr, cols, vals):
         """Build the distributed matrix from this rank's rows (global column numbers).
 
-        Without preconditioner reuse the KSP is reset first, which frees the last step's
-        BoomerAMG hierarchy and matrix before the new matrix is built: the peak memory then
-        holds one system, not two (measured by bench/profile.py).
+        Without preconditioner reuse the KSP is replaced by a new one first, which frees the
+        last step's BoomerAMG hierarchy and matrix before the new matrix is built: the peak
+        memory then holds one system, not two (measured by bench/profile.py).  Not
+        ``KSPReset``: GAMG keeps its coarse levels through a reset, and when two steps
+        happen to have the same row layout it fails with "Cannot change local size of Amat
+        after use" (seen once the migration skin made equal layouts common).
         """
         if self.pc_reuse == 0:
-            self.ksp.reset()
+            self.ksp.destroy()
+            self.ksp = self._new_ksp()
         if self.A is not None:
             self.A.destroy()
         n = len(indptr) - 1

@@ -49,6 +49,39 @@ def test_reused_preconditioner_and_warm_start_give_the_same_solutions():
         assert np.abs(v - ref).max() <= 1e-8 * np.abs(ref).max(), key
 
 
+def test_gamg_rebuilt_every_step_with_an_unchanged_layout():
+    """Rebuilding every step (pc_reuse 0) with GAMG: two systems with the same row layout but
+    different couplings (so different coarse levels) must both solve.  A reset KSP kept
+    GAMG's coarse levels and failed with "Cannot change local size of Amat after use"."""
+    from petsc4py import PETSc
+
+    opts = PETSc.Options()
+    had = opts.hasName("pc_type")
+    s = PPESolver(MPI.COMM_WORLD, rtol=1e-10, max_it=1000, pc_reuse=0, petsc_options={"pc_type": "gamg"})
+    try:
+        n = 900
+        comm = MPI.COMM_WORLD
+        r, p = comm.Get_rank(), comm.Get_size()
+        lo, hi = r * n // p, (r + 1) * n // p
+        for stride in (1, 30, 1, 30):   # a 1D chain, then a 2D-like 30 x 30 grid, in turn
+            ptr, cols, vals = [0], [], []
+            for i in range(lo, hi):
+                nb = [j for j in (i - 1, i + 1) if 0 <= j < n]
+                if stride > 1:
+                    nb += [j for j in (i - stride, i + stride) if 0 <= j < n]
+                cols += [i] + nb
+                vals += [len(nb) + 0.01] + [-1.0] * len(nb)
+                ptr.append(len(cols))
+            s.assemble(np.array(ptr), np.array(cols), np.array(vals))
+            x, its = s.solve(np.ones(hi - lo))
+            assert np.all(np.isfinite(x)) and its > 0
+        assert s.setups == 4
+    finally:
+        s.destroy()
+        if not had:
+            opts.delValue("pc_type")
+
+
 def run_script(args, timeout=600):
     env = dict(os.environ)
     for k in [k for k in env if k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_ess", "OMPI_MCA_orte"))]:
