@@ -110,9 +110,11 @@ class PPESolver:
         if not same_layout:
             # PETSc cannot change the sizes of a set-up KSP.  KSPReset is not enough for every
             # preconditioner (GAMG keeps its coarse-level sizes: "Cannot change local size of
-            # Amat after use"), so a new KSP is made from the options database
-            self.ksp.destroy()
-            self.ksp = self._new_ksp()
+            # Amat after use"), so a new KSP is made from the options database; without
+            # reuse assemble() has just made one, which has never been set up
+            if self.pc_reuse > 0:
+                self.ksp.destroy()
+                self.ksp = self._new_ksp()
             self._layout = layout
         elif self.pc_reuse > 0 and self._its_fresh is not None:
             # keep the preconditioner for pc_reuse steps, unless it has become much worse
