@@ -1,8 +1,14 @@
 """Distributed pressure Poisson solve: local CSR arrays in, PETSc MPIAIJ + KSP out.
 
 Knows nothing of SPH.  Each rank passes the rows it owns (contiguous global numbers,
-offset by an exclusive scan) as CSR with *global* column indices; the matrix is created
-with ``MatMPIAIJSetPreallocationCSR``, i.e. exact preallocation from that CSR.
+offset by an exclusive scan) as CSR with *global* column indices.  They are split into the
+MPIAIJ "diagonal" block (columns this rank owns, local numbers) and "off-diagonal" block
+(global numbers), each row sorted by column, and handed to PETSc without a copy
+(``MatCreateMPIAIJWithSplitArrays``; ``MatCreateSeqAIJWithArrays`` on one rank): the
+preallocation is exact by construction, and no ``MatSetValues`` runs.  The arrays live as
+long as the matrix (petsc4py keeps a reference).  This replaced
+``MatMPIAIJSetPreallocationCSR``, which inserts the rows one by one into a second copy:
+about 1 ms of the 1.4 ms assembly of the seed's slosh case (README, 20 s table).
 
 Options follow the usual precedence: code defaults (CG + hypre BoomerAMG), then the
 case file's ``solver`` section, then anything on the command line (``-ksp_type``,
@@ -13,6 +19,7 @@ wins; ``setFromOptions`` is called once, last.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from petsc4py import PETSc
 
 
@@ -21,6 +28,22 @@ class SolverError(RuntimeError):
 
 
 CODE_DEFAULTS = {"ksp_type": "cg", "pc_type": "hypre", "pc_hypre_type": "boomeramg"}
+
+# BoomerAMG set-up for these Poisson matrices: PMIS coarsening (De Sterck, Yang & Heys
+# 2006, "Reducing complexity in parallel algebraic multigrid preconditioners") with
+# extended+i interpolation truncated to 4 entries a row (De Sterck, Falgout, Nolting & Yang
+# 2008, "Distance-two interpolation for parallel algebraic multigrid"): hypre's recommended
+# low-complexity combination, in place of PETSc's Falgout + classical interpolation.  On
+# the slosh case's PPE it gives 5 levels and operator complexity 1.33 where the defaults
+# give 7 and 1.73 (-pc_hypre_boomeramg_print_statistics).  Smoother (hybrid symmetric
+# Gauss-Seidel), strength threshold (0.25) and cycle stay PETSc's defaults.  Measured by
+# replaying 30 recorded PPE systems of the slosh case with reuse (README, "PPE solver
+# study"): 20 % less set-up + solve time in the violent phase (t = 12 s), no change in the
+# calm phase (t = 2 s).  Set only when the preconditioner is BoomerAMG; each can be
+# overridden on the command line or in the case's solver.petsc_options.
+BOOMERAMG_DEFAULTS = {"pc_hypre_boomeramg_coarsen_type": "PMIS",
+                      "pc_hypre_boomeramg_interp_type": "ext+i",
+                      "pc_hypre_boomeramg_P_max": 4}
 
 
 def _option_text(v):
@@ -43,6 +66,56 @@ _REASONS = {getattr(PETSc.KSP.ConvergedReason, k): k for k in dir(PETSc.KSP.Conv
             if not k.startswith("_") and isinstance(getattr(PETSc.KSP.ConvergedReason, k), int)}
 
 
+@njit(cache=True)
+def _sort_row(cols, vals, a, b):
+    """Insertion sort of cols[a:b] (and vals alongside): rows are short (tens of entries)."""
+    for k in range(a + 1, b):
+        c, v = cols[k], vals[k]
+        m = k - 1
+        while m >= a and cols[m] > c:
+            cols[m + 1] = cols[m]
+            vals[m + 1] = vals[m]
+            m -= 1
+        cols[m + 1] = c
+        vals[m + 1] = v
+
+
+@njit(cache=True)
+def split_csr(indptr, cols, vals, first, last):
+    """Split local rows with global columns into the diagonal block (columns in
+    [first, last), renumbered from 0) and the off-diagonal block (global columns), each
+    row sorted by column.  Returns (di, dj, da, oi, oj, oa), indices as int32."""
+    n = indptr.shape[0] - 1
+    di = np.zeros(n + 1, dtype=np.int32)
+    oi = np.zeros(n + 1, dtype=np.int32)
+    for i in range(n):
+        nd = 0
+        for k in range(indptr[i], indptr[i + 1]):
+            if first <= cols[k] < last:
+                nd += 1
+        di[i + 1] = di[i] + nd
+        oi[i + 1] = oi[i] + (indptr[i + 1] - indptr[i] - nd)
+    dj = np.empty(di[n], dtype=np.int32)
+    da = np.empty(di[n])
+    oj = np.empty(oi[n], dtype=np.int32)
+    oa = np.empty(oi[n])
+    for i in range(n):
+        p, q = di[i], oi[i]
+        for k in range(indptr[i], indptr[i + 1]):
+            c = cols[k]
+            if first <= c < last:
+                dj[p] = c - first
+                da[p] = vals[k]
+                p += 1
+            else:
+                oj[q] = c
+                oa[q] = vals[k]
+                q += 1
+        _sort_row(dj, da, di[i], di[i + 1])
+        _sort_row(oj, oa, oi[i], oi[i + 1])
+    return di, dj, da, oi, oj, oa
+
+
 class PPESolver:
     """Assemble and solve A x = b each step with one persistent KSP."""
 
@@ -59,6 +132,9 @@ class PPESolver:
         defaults = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
         defaults.update(petsc_options or {})
         set_default_options(defaults)
+        opts = PETSc.Options()
+        if opts.getString("pc_type") == "hypre" and opts.getString("pc_hypre_type", "boomeramg") == "boomeramg":
+            set_default_options(BOOMERAMG_DEFAULTS)
         self.ksp = self._new_ksp()
         self.max_it = self.ksp.getTolerances()[3]   # after the options: -ksp_max_it wins
         self.A = None
@@ -85,11 +161,12 @@ class PPESolver:
         if self.A is not None:
             self.A.destroy()
         n = len(indptr) - 1
-        csr = (indptr.astype(PETSc.IntType), cols.astype(PETSc.IntType, copy=False), vals)
-        A = PETSc.Mat().createAIJ(size=((n, None), (n, None)), csr=csr, comm=self.comm)
-        A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
+        first = self.comm.exscan(n) or 0
+        di, dj, da, oi, oj, oa = split_csr(indptr, cols, vals, first, first + n)
+        csr = (di, dj, da) if self.comm.size == 1 else ((di, dj, da), (oi, oj, oa))
+        A = PETSc.Mat().createAIJWithArrays(size=((n, None), (n, None)), csr=csr, comm=self.comm)
+        A.setOption(PETSc.Mat.Option.SYMMETRIC, True)   # (created assembled)
         A.setOption(PETSc.Mat.Option.SPD, True)
-        A.assemble()
         self.A = A
         return A.getSize()[0]
 
