@@ -95,19 +95,14 @@ def interior_diagonal(dim, dx, h, alpha, eta2):
     return float(vol * vol * sum(brookshaw_factor(ri, h, alpha, eta2) for ri in r))
 
 
-def classify(kind, density, asymmetry, n0, beta, gamma, indptr, indices, kind_all, beta_asym=0.97):
+def classify(kind, density, asymmetry, n0, beta, gamma, fluid_neighbours, beta_asym=0.97):
     """Row code per owned particle: 0 = PPE unknown, DIRICHLET (surface) or EXCLUDED.
 
-    ``density`` and ``asymmetry`` are the indicators of the owned rows, ``kind_all`` the
-    kind of every local particle (owned and ghost).  Walls without a fluid neighbour are
+    ``density``, ``asymmetry`` and ``fluid_neighbours`` are the indicators of the owned
+    rows (:func:`sph_petsc.operators.geometry`).  Walls without a fluid neighbour are
     EXCLUDED; fluid particles failing either surface test are DIRICHLET.
     """
     surface = (kind == FLUID) & ((density < beta * n0) | ((asymmetry > gamma) & (density < beta_asym * n0)))
     code = np.where(surface, DIRICHLET, 0).astype(np.int64)
-    walls = np.nonzero(kind == WALL)[0]
-    if walls.size:
-        is_fluid = (kind_all == FLUID).astype(np.int64)
-        csum = np.concatenate(([0], np.cumsum(is_fluid[indices])))
-        fluid_nb = csum[indptr[walls + 1]] - csum[indptr[walls]]
-        code[walls[fluid_nb == 0]] = EXCLUDED
+    code[(kind == WALL) & (fluid_neighbours == 0)] = EXCLUDED
     return code

@@ -10,6 +10,8 @@ rows of :func:`wall_rhs`); see :mod:`sph_petsc.boundary` for the wall treatment.
 Each function states the discrete formula it evaluates.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -39,55 +41,109 @@ def brookshaw_factor(r, h, alpha, eta2):
     return -2.0 * r * dwdr(r, h, alpha) / (r * r + eta2)
 
 
+class Geometry(NamedTuple):
+    """What the step needs from the positions alone (:func:`geometry`)."""
+    pairs: tuple            # (W_ij, V_j W'(r)/r, V_j F_ij) per neighbour CSR entry
+    density: np.ndarray     # n_i = W(0) + sum_j W_ij
+    asymmetry: np.ndarray   # s_i = h |sum_j V_j grad_i W_ij|
+    grad_c: np.ndarray      # grad C_i with the anti-clustering factor (shifting)
+    lmat: np.ndarray        # L_i = B_i^-1 (kernel correction)
+    fluid_neighbours: np.ndarray   # number of fluid neighbours j of each row
+
+
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2):
+def _geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
+    """One pass over the pairs for every quantity of :class:`Geometry`.
+
+    The per-row sums are kept in scalars (x, y, z components; B is symmetric), which the
+    compiler holds in registers: the three separate passes this replaced (kernel values,
+    surface indicators, kernel correction) cost 2.5 times as much on the slosh case.
+    """
+    dim = x.shape[1]
+    three = dim == 3
     m = indptr[n_rows]
     wk = np.empty(m)
     gk = np.empty(m)
     fk = np.empty(m)
+    dens = np.empty(n_rows)
+    asym = np.empty(n_rows)
+    grad_c = np.zeros((n_rows, dim))
+    lmat = np.empty((n_rows, dim, dim))
+    n_fluid = np.zeros(n_rows, dtype=np.int32)
+    b = np.zeros((dim, dim))
+    w0 = w(0.0, h, alpha)
     for i in range(n_rows):
+        xi, yi = x[i, 0], x[i, 1]
+        zi = x[i, 2] if three else 0.0
+        s = w0
+        gx = gy = gz = 0.0          # sum_j V_j grad_i W_ij
+        cx = cy = cz = 0.0          # the same with the anti-clustering factor
+        bxx = bxy = bxz = byy = byz = bzz = 0.0   # -B_i = sum_j V_j W'/r r r^T
+        nf = 0
         for k in range(indptr[i], indptr[i + 1]):
-            r = np.sqrt(_dist2(x, i, indices[k]))
-            wk[k] = w(r, h, alpha)
+            j = indices[k]
+            rx = xi - x[j, 0]
+            ry = yi - x[j, 1]
+            rz = zi - x[j, 2] if three else 0.0
+            r = np.sqrt(rx * rx + ry * ry + rz * rz)
+            wv = w(r, h, alpha)
             d = dwdr(r, h, alpha)
-            gk[k] = vol * d / r
+            f = vol * d / r
+            wk[k] = wv
+            gk[k] = f
             fk[k] = vol * (-2.0 * r * d / (r * r + eta2))
-    return wk, gk, fk
+            s += wv
+            q = wv / w_dx
+            fc = f * (1.0 + 0.2 * q * q * q * q)
+            gx += f * rx
+            gy += f * ry
+            cx += fc * rx
+            cy += fc * ry
+            bxx += f * rx * rx
+            bxy += f * rx * ry
+            byy += f * ry * ry
+            if three:
+                gz += f * rz
+                cz += fc * rz
+                bxz += f * rx * rz
+                byz += f * ry * rz
+                bzz += f * rz * rz
+            if kind[j] == FLUID:
+                nf += 1
+        dens[i] = s
+        asym[i] = h * np.sqrt(gx * gx + gy * gy + gz * gz)
+        grad_c[i, 0] = cx
+        grad_c[i, 1] = cy
+        b[0, 0] = -bxx
+        b[0, 1] = b[1, 0] = -bxy
+        b[1, 1] = -byy
+        if three:
+            grad_c[i, 2] = cz
+            b[0, 2] = b[2, 0] = -bxz
+            b[1, 2] = b[2, 1] = -byz
+            b[2, 2] = -bzz
+        _inverse_or_identity(b, lmat[i])
+        n_fluid[i] = nf
+    return (wk, gk, fk), dens, asym, grad_c, lmat, n_fluid
+
+
+def geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
+    """Everything that depends on the positions only, in one pass: the per-pair kernel
+    values that every operator below reads (``pairs``), the surface indicators of
+    :func:`surface_indicators`, the correction matrices of :func:`kernel_correction`, and
+    the number of fluid neighbours of each row (for :func:`sph_petsc.boundary.classify`).
+    ``w_dx`` = W(dx), for the anti-clustering factor.  Returns a :class:`Geometry`."""
+    return Geometry(*_geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx))
 
 
 def pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2):
     """Per-pair kernel values, computed once per step and read by every operator below:
     (W_ij, V_j W'(r)/r, V_j F_ij), each an array over the neighbour CSR entries."""
-    return _pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)
+    kind = np.zeros(len(x), dtype=np.int8)
+    return geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, 1.0).pairs
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
-def _surface_indicators(x, n_rows, indptr, indices, wk, gk, w0, h, w_dx):
-    dim = x.shape[1]
-    dens = np.empty(n_rows)
-    asym = np.empty(n_rows)
-    grad_c = np.zeros((n_rows, dim))
-    gs = np.zeros(dim)
-    for i in range(n_rows):
-        s = w0
-        g = grad_c[i]
-        gs[:] = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            s += wk[k]
-            f = gk[k]
-            q = wk[k] / w_dx
-            fc = f * (1.0 + 0.2 * q * q * q * q)
-            for d in range(dim):
-                t = x[i, d] - x[j, d]
-                gs[d] += f * t
-                g[d] += fc * t
-        dens[i] = s
-        asym[i] = h * np.sqrt((gs * gs).sum())
-    return dens, asym, grad_c
-
-
-def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol, w_dx, pairs=None):
+def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol, w_dx):
     """Kernel sum n_i = W(0) + sum_j W_ij, concentration gradient grad C_i =
     sum_j V_j grad_i W_ij, and support asymmetry s_i = h |grad C_i|.
 
@@ -96,31 +152,34 @@ def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol, w_dx, pairs=No
     s_i ~ 0.56 (h = 1.2 dx), growing under compression.  The returned grad C, for the
     shifting, carries the anti-clustering factor of Lind et al. (2012, eq. 22),
     1 + 0.2 (W_ij / W(dx))^4 (``w_dx`` = W(dx)), which separates particle pairs that come
-    much closer than dx.  ``pairs`` is the step's :func:`pair_cache` (computed if None).
+    much closer than dx.  Computed by :func:`geometry`.
     """
-    wk, gk, _ = pairs if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, 0.0)
-    return _surface_indicators(x, n_rows, indptr, indices, wk, gk, w(0.0, h, alpha), h, w_dx)
+    kind = np.zeros(len(x), dtype=np.int8)
+    g = geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, 0.0, w_dx)
+    return g.density, g.asymmetry, g.grad_c
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, gk, rho):
     dim = x.shape[1]
+    three = dim == 3
     out = np.zeros((n_rows, dim))
-    g = np.zeros(dim)
     for i in range(n_rows):
         if kind[i] != FLUID:
             continue
-        g[:] = 0.0   # sum_j V_j (p_j - p_i) grad_i W_ij, then L_i times it once
+        xi, yi = x[i, 0], x[i, 1]
+        zi = x[i, 2] if three else 0.0
+        pi = p[i]
+        gx = gy = gz = 0.0   # sum_j V_j (p_j - p_i) grad_i W_ij, then L_i times it once
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            f = (p[j] - p[i]) * gk[k]
-            for d in range(dim):
-                g[d] += f * (x[i, d] - x[j, d])
+            f = (p[j] - pi) * gk[k]
+            gx += f * (xi - x[j, 0])
+            gy += f * (yi - x[j, 1])
+            if three:
+                gz += f * (zi - x[j, 2])
         for a in range(dim):
-            acc = 0.0
-            for c in range(dim):
-                acc += lmat[i, a, c] * g[c]
-            out[i, a] = -acc / rho
+            out[i, a] = -(lmat[i, a, 0] * gx + lmat[i, a, 1] * gy + (lmat[i, a, 2] * gz if three else 0.0)) / rho
     return out
 
 
@@ -144,15 +203,25 @@ def pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, h, alpha, v
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _viscous_acceleration(u, kind, n_rows, indptr, indices, fk, nu):
     dim = u.shape[1]
+    three = dim == 3
     out = np.zeros((n_rows, dim))
     for i in range(n_rows):
         if kind[i] != FLUID:
             continue
+        ux, uy = u[i, 0], u[i, 1]
+        uz = u[i, 2] if three else 0.0
+        ax = ay = az = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            f = nu * fk[k]
-            for d in range(dim):
-                out[i, d] += f * (u[j, d] - u[i, d])
+            f = fk[k]
+            ax += f * (u[j, 0] - ux)
+            ay += f * (u[j, 1] - uy)
+            if three:
+                az += f * (u[j, 2] - uz)
+        out[i, 0] = nu * ax
+        out[i, 1] = nu * ay
+        if three:
+            out[i, 2] = nu * az
     return out
 
 
@@ -197,53 +266,54 @@ def _inverse_or_identity(b, out):
                 out[a, c] = (b[a1, c1] * b[a2, c2] - b[a1, c2] * b[a2, c1]) / det
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
-def _kernel_correction(x, n_rows, indptr, indices, gk):
-    dim = x.shape[1]
-    out = np.empty((n_rows, dim, dim))
-    b = np.zeros((dim, dim))
-    for i in range(n_rows):
-        b[:] = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            f = gk[k]
-            for a in range(dim):
-                for c in range(dim):
-                    b[a, c] += f * (x[i, a] - x[j, a]) * (x[j, c] - x[i, c])
-        _inverse_or_identity(b, out[i])
-    return out
-
-
-def kernel_correction(x, n_rows, indptr, indices, h, alpha, vol, pairs=None):
+def kernel_correction(x, n_rows, indptr, indices, h, alpha, vol):
     """L_i = B_i^-1,  B_i = sum_j V_j grad_i W_ij (x) (x_j - x_i)  (Bonet & Lok 1999).
 
     With L_i the corrected gradient sum_j V_j (f_j - f_i) L_i grad_i W_ij is exact for
     linear f.  Where B_i is near-singular (|det| < 1e-3, a particle with few neighbours)
-    L_i = I, the plain difference form.  Returns an (n_rows, D, D) array.
+    L_i = I, the plain difference form.  Returns an (n_rows, D, D) array.  Computed by
+    :func:`geometry`.
     """
-    gk = pairs[1] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, 0.0)[1]
-    return _kernel_correction(x, n_rows, indptr, indices, gk)
+    kind = np.zeros(len(x), dtype=np.int8)
+    return geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, 0.0, 1.0).lmat
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _divergence(x, u, lmat, n_rows, indptr, indices, gk):
     dim = x.shape[1]
+    three = dim == 3
     out = np.zeros(n_rows)
-    m = np.zeros((dim, dim))
     for i in range(n_rows):
-        m[:] = 0.0   # M_ac = sum_j V_j (u_j - u_i)_a (grad_i W_ij)_c;  div = sum_ac L_ac M_ac
+        xi, yi = x[i, 0], x[i, 1]
+        zi = x[i, 2] if three else 0.0
+        ux, uy = u[i, 0], u[i, 1]
+        uz = u[i, 2] if three else 0.0
+        # M_ac = sum_j V_j (u_j - u_i)_a (grad_i W_ij)_c;  div = sum_ac L_ac M_ac
+        mxx = mxy = mxz = myx = myy = myz = mzx = mzy = mzz = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
             f = gk[k]
-            for a in range(dim):
-                du = u[j, a] - u[i, a]
-                for c in range(dim):
-                    m[a, c] += du * f * (x[i, c] - x[j, c])
-        s = 0.0
-        for a in range(dim):
-            for c in range(dim):
-                s += lmat[i, a, c] * m[a, c]
-        out[i] = s
+            gx = f * (xi - x[j, 0])
+            gy = f * (yi - x[j, 1])
+            dux = u[j, 0] - ux
+            duy = u[j, 1] - uy
+            mxx += dux * gx
+            mxy += dux * gy
+            myx += duy * gx
+            myy += duy * gy
+            if three:
+                gz = f * (zi - x[j, 2])
+                duz = u[j, 2] - uz
+                mxz += dux * gz
+                myz += duy * gz
+                mzx += duz * gx
+                mzy += duz * gy
+                mzz += duz * gz
+        L = lmat[i]
+        d = L[0, 0] * mxx + L[0, 1] * mxy + L[1, 0] * myx + L[1, 1] * myy
+        if three:
+            d += L[0, 2] * mxz + L[1, 2] * myz + L[2, 0] * mzx + L[2, 1] * mzy + L[2, 2] * mzz
+        out[i] = d
     return out
 
 

@@ -124,12 +124,11 @@ class SMACScheme:
         with ph("operators"):
             own_kind = kind[:n]
             fluid = own_kind == op.FLUID
-            pairs = op.pair_cache(x, n, indptr, indices, h, alpha, vol, eta2)   # kernel values, once per step
-            density, asym, grad_c = op.surface_indicators(x, n, indptr, indices, h, alpha, vol, self.w_dx, pairs)
-            code = boundary.classify(own_kind, density, asym, self.n0, self.beta, self.gamma,
-                                     indptr, indices, kind, self.beta_asym)
+            geo = op.geometry(x, kind, n, indptr, indices, h, alpha, vol, eta2, self.w_dx)   # once per step
+            pairs, density, grad_c, lmat = geo.pairs, geo.density, geo.grad_c, geo.lmat
+            code = boundary.classify(own_kind, density, geo.asymmetry, self.n0, self.beta, self.gamma,
+                                     geo.fluid_neighbours, self.beta_asym)
             surface = code == boundary.DIRICHLET
-            lmat = op.kernel_correction(x, n, indptr, indices, h, alpha, vol, pairs)
             acc = op.pressure_acceleration(x, parts.p, kind, lmat, n, indptr, indices, h, alpha, vol, rho, pairs)
             if self.nu > 0:
                 acc += op.viscous_acceleration(x, parts.u, kind, n, indptr, indices, h, alpha, vol, self.nu, eta2,
@@ -227,9 +226,9 @@ class SMACScheme:
         n = parts.n_owned
         indptr, indices = self.neighbours(parts.x, n, parts.pid)
         args = (n, indptr, indices, self.h, self.alpha)
-        _, _, grad_c = op.surface_indicators(parts.x, *args, self.vol, self.w_dx)
+        geo = op.geometry(parts.x, parts.kind, *args, self.vol, self.eta2, self.w_dx)
+        grad_c, lmat = geo.grad_c, geo.lmat
         op.shifting(grad_c, parts.u, parts.kind, np.zeros(n, dtype=np.bool_), n, self.h, self.dt, 1.0)
-        lmat = op.kernel_correction(parts.x, *args, self.vol)
         op.pressure_acceleration(parts.x, parts.p, parts.kind, lmat, *args, self.vol, self.rho)
         op.viscous_acceleration(parts.x, parts.u, parts.kind, *args, self.vol, 1e-6, self.eta2)
         op.divergence(parts.x, parts.u, lmat, *args, self.vol)

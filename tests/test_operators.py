@@ -115,12 +115,12 @@ def test_projection_does_not_amplify_divergence_at_free_surface():
 
     x = block(2, 16)
     n, ip, ind, alpha, vol = build(x)
-    dens, asym, _ = op.surface_indicators(x, n, ip, ind, H, alpha, vol, 1.0)
     from sph_petsc import boundary
 
     kind = np.zeros(n, dtype=np.int8)
+    geo = op.geometry(x, kind, n, ip, ind, H, alpha, vol, 0.0, 1.0)
     n0 = boundary.full_lattice_density(2, DX, H, alpha)
-    code = boundary.classify(kind, dens, asym, n0, 0.9, 0.2, ip, ind, kind)
+    code = boundary.classify(kind, geo.density, geo.asymmetry, n0, 0.9, 0.2, geo.fluid_neighbours)
     unknown = code == 0
     row = np.where(unknown, np.cumsum(unknown) - 1, code).astype(np.int64)
     u = np.stack([np.sin(np.pi * x[:, 0] / 0.16), np.sin(np.pi * x[:, 1] / 0.2)], 1) * 0.01
