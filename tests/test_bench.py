@@ -121,3 +121,28 @@ def test_profile_benchmark_smoke(tmp_path):
     for r in raw:
         assert 50 < sum(r["shares"].values()) <= 101 * r["ranks"]      # the phases cover the step
         assert r["peak_bytes"] > 10 * 2 ** 20                          # a real measurement, summed over ranks
+
+
+def test_split_csr_reproduces_the_rows_in_sorted_blocks():
+    """The diagonal/off-diagonal split handed to PETSc without a copy: every entry lands
+    in the right block with the right (local or global) column, and every row of each
+    block is sorted, as MatCreateMPIAIJWithSplitArrays requires."""
+    from sph_petsc.ppe import split_csr
+
+    rng = np.random.default_rng(3)
+    n, first, n_global = 60, 100, 300
+    ptr, cols, vals = [0], [], []
+    for i in range(n):
+        c = rng.choice(n_global, size=rng.integers(0, 25), replace=False)
+        cols += list(c)
+        vals += list(rng.normal(size=len(c)))
+        ptr.append(len(cols))
+    ptr, cols, vals = np.array(ptr), np.array(cols, dtype=np.int32), np.array(vals)
+    di, dj, da, oi, oj, oa = split_csr(ptr, cols, vals, first, first + n)
+    for i in range(n):
+        want = dict(zip(cols[ptr[i]:ptr[i + 1]], vals[ptr[i]:ptr[i + 1]]))
+        d = list(zip(dj[di[i]:di[i + 1]] + first, da[di[i]:di[i + 1]]))
+        o = list(zip(oj[oi[i]:oi[i + 1]], oa[oi[i]:oi[i + 1]]))
+        assert all(first <= c < first + n for c, _ in d) and not any(first <= c < first + n for c, _ in o)
+        assert dict(d + o) == want and len(d) + len(o) == len(want)
+        assert all(np.diff([c for c, _ in d]) > 0) and all(np.diff([c for c, _ in o]) > 0)

@@ -1,0 +1,183 @@
+"""Replay recorded PPE systems of the slosh case through several solver configurations.
+
+    .venv/bin/python bench/ppe_replay.py [--ranks 2] [--at 2 12] [--systems 30] [--repeat 5] [--out bench/results]
+
+The 400 calm steps of ``bench/solvers.py`` say little about the violent phase of the
+sloshing, where a step's PPE costs twice as much.  This records the PPE systems (each
+rank's CSR rows and right-hand side) of ``--systems`` consecutive steps starting at each
+time of ``--at`` (seconds) of ``cases/slosh.yaml`` with the current defaults, then solves
+the same sequences with each configuration below through :class:`sph_petsc.ppe.PPESolver`
+(assembly + set-up + solve, with its preconditioner reuse), ``--repeat`` times
+interleaved.  It reports the median time per system, the mean CG iterations, the
+preconditioner set-ups, and the largest error against a tight solve (rtol 1e-14) on the
+strongly coupled rows (diagonal at least a quarter of the median; a wall particle whose
+only fluid neighbour sits at the edge of the support has a tiny diagonal, and its value
+is the least determined by any solver).  Writes ``OUT/ppe_replay.md`` and ``.json``.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+H = "pc_hypre_boomeramg_"
+CONFIGS = {
+    "BoomerAMG, this version's defaults (PMIS, ext+i, P_max 4)": {},
+    "BoomerAMG, PETSc's defaults (Falgout, classical)": {H + "coarsen_type": "Falgout",
+                                                         H + "interp_type": "classical", H + "P_max": 0},
+    "BoomerAMG, HMIS, ext+i, P_max 4": {H + "coarsen_type": "HMIS"},
+    "BoomerAMG defaults + Jacobi smoother": {H + "relax_type_all": "Jacobi",
+                                             H + "relax_type_coarse": "Gaussian-elimination"},
+    "BoomerAMG defaults + aggressive coarsening (agg_nl 1)": {H + "agg_nl": 1},
+    "block Jacobi / ICC(0)": {"pc_type": "bjacobi", "sub_pc_type": "icc"},
+}
+
+
+def record(tmp, t0, n_systems):
+    """Run the slosh case to t0 and save the next n_systems PPE systems (per rank)."""
+    import petsc4py
+
+    petsc4py.init([])
+    from mpi4py import MPI
+
+    from sph_petsc.config import load_case
+    from sph_petsc.simulation import Simulation
+
+    comm = MPI.COMM_WORLD
+    case = load_case(os.path.join(ROOT, "cases", "slosh.yaml"), ["output.snapshots=false"])
+    sim = Simulation(case, comm, os.path.join(tmp, "run"), quiet=True)
+    ppe, scheme = sim.ppe, sim.scheme
+    scheme.warmup(sim.parts)
+    state = {"k": 0, "on": False, "csr": None}
+    assemble, solve = ppe.assemble, ppe.solve
+
+    def recording_assemble(indptr, cols, vals):
+        if state["on"]:
+            state["csr"] = (indptr.copy(), cols.copy(), vals.copy())
+        return assemble(indptr, cols, vals)
+
+    def recording_solve(rhs):
+        sol, its = solve(rhs)
+        if state["on"]:
+            a, c, v = state["csr"]
+            np.savez(os.path.join(tmp, f"t{t0:g}_{state['k']:03d}_r{comm.rank}.npz"), indptr=a, cols=c, vals=v, rhs=rhs)
+            state["k"] += 1
+        return sol, its
+
+    ppe.assemble, ppe.solve = recording_assemble, recording_solve
+    n0 = int(round(t0 / case.time.dt))
+    t, step = 0.0, 0
+    while step < n0 + n_systems:
+        state["on"] = step >= n0
+        sim.parts, _ = scheme.step(sim.parts, t)
+        step += 1
+        t = step * case.time.dt
+    ppe.assemble, ppe.solve = assemble, solve
+
+
+def replay(tmp, t0, n_systems, repeat):
+    from mpi4py import MPI
+    from petsc4py import PETSc
+
+    from sph_petsc.ppe import PPESolver
+
+    comm = MPI.COMM_WORLD
+    data = [dict(np.load(os.path.join(tmp, f"t{t0:g}_{k:03d}_r{comm.rank}.npz"))) for k in range(n_systems)]
+    opts = PETSc.Options()
+    ours = {"ksp_rtol", "ksp_max_it", "pc_type", "sub_pc_type"} | {k for c in CONFIGS.values() for k in c} \
+        | {H + "coarsen_type", H + "interp_type", H + "P_max"}
+
+    def clear():
+        for k in ours:
+            if opts.hasName(k):
+                opts.delValue(k)
+
+    clear()
+    tight = PPESolver(comm, 1e-14, 5000, {}, 0)
+    for s in data:
+        tight.assemble(s["indptr"], s["cols"], s["vals"])
+        s["ref"] = tight.solve(s["rhs"])[0]
+        diag = s["vals"][s["indptr"][:-1]]
+        s["strong"] = diag >= 0.25 * np.median(diag)
+    tight.destroy()
+    results = {name: [] for name in CONFIGS}
+    for _ in range(repeat):
+        for name, cfg in CONFIGS.items():
+            clear()
+            solver = PPESolver(comm, 1e-8, 500, dict(cfg), 10)
+            its, err = [], 0.0
+            comm.Barrier()
+            start = time.perf_counter()
+            for s in data:
+                solver.assemble(s["indptr"], s["cols"], s["vals"])
+                sol, it = solver.solve(s["rhs"])
+                its.append(it)
+                err = max(err, float(np.abs(sol - s["ref"])[s["strong"]].max(initial=0.0)))
+            comm.Barrier()
+            elapsed = time.perf_counter() - start
+            results[name].append({"ms": 1e3 * elapsed / n_systems, "its": float(np.mean(its)),
+                                  "setups": solver.setups, "err": comm.allreduce(err, op=MPI.MAX)})
+            solver.destroy()
+    clear()
+    return results
+
+
+def worker(args):
+    from mpi4py import MPI
+
+    out = {}
+    for t0 in args.at:
+        record(args.tmp, t0, args.systems)
+        out[f"{t0:g}"] = replay(args.tmp, t0, args.systems, args.repeat)
+    if MPI.COMM_WORLD.rank == 0:
+        with open(os.path.join(args.tmp, "replay.json"), "w") as fh:
+            json.dump(out, fh)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--at", type=float, nargs="+", default=[2.0, 12.0])
+    ap.add_argument("--systems", type=int, default=30)
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--tmp", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.worker:
+        return worker(args)
+    os.makedirs(args.out, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+                   OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1")
+        cmd = ["mpirun", "-n", str(args.ranks), "--bind-to", "none", "--quiet", sys.executable, os.path.abspath(__file__),
+               "--worker", "--tmp", tmp, "--systems", str(args.systems), "--repeat", str(args.repeat),
+               "--at", *[str(t) for t in args.at]]
+        subprocess.run(cmd, env=env, cwd=ROOT, check=True)
+        with open(os.path.join(tmp, "replay.json")) as fh:
+            res = json.load(fh)
+    rows = [f"slosh.yaml PPE systems replayed on {args.ranks} ranks: {args.systems} consecutive steps from each time, "
+            f"preconditioner reuse <= 10 steps, rtol 1e-8, median of {args.repeat}",
+            "", "| from t [s] | configuration | ms/system | CG its | PC set-ups | max error, strong rows [Pa] |",
+            "|---|---|---|---|---|---|"]
+    for t0, by_cfg in res.items():
+        for name, reps in by_cfg.items():
+            ms = float(np.median([r["ms"] for r in reps]))
+            rows.append(f"| {t0} | {name} | {ms:.2f} | {reps[0]['its']:.1f} | {reps[0]['setups']} | "
+                        f"{max(r['err'] for r in reps):.1e} |")
+    table = "\n".join(rows)
+    print(table)
+    with open(os.path.join(args.out, "ppe_replay.md"), "w") as fh:
+        fh.write(table + "\n")
+    with open(os.path.join(args.out, "ppe_replay.json"), "w") as fh:
+        json.dump(res, fh, indent=1)
+
+
+if __name__ == "__main__":
+    main()
