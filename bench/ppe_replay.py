@@ -7,7 +7,8 @@ sloshing, where a step's PPE costs twice as much.  This records the PPE systems 
 rank's CSR rows and right-hand side) of ``--systems`` consecutive steps starting at each
 time of ``--at`` (seconds) of ``cases/slosh.yaml`` with the current defaults, then solves
 the same sequences with each configuration below through :class:`sph_petsc.ppe.PPESolver`
-(assembly + set-up + solve, with its preconditioner reuse), ``--repeat`` times
+(assembly + set-up + solve, with its preconditioner reuse, CG stopping on the true
+residual unless stated), ``--repeat`` times
 interleaved.  It reports the median time per system, the mean CG iterations, the
 preconditioner set-ups, and the largest error against a tight solve (rtol 1e-14) on the
 strongly coupled rows (diagonal at least a quarter of the median; a wall particle whose
@@ -29,6 +30,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 H = "pc_hypre_boomeramg_"
 CONFIGS = {
     "BoomerAMG, this version's defaults (PMIS, ext+i, P_max 4)": {},
+    "the same, stopping on the preconditioned residual (PETSc's default for CG)": {"ksp_norm_type": "preconditioned"},
     "BoomerAMG, PETSc's defaults (Falgout, classical)": {H + "coarsen_type": "Falgout",
                                                          H + "interp_type": "classical", H + "P_max": 0},
     "BoomerAMG, HMIS, ext+i, P_max 4": {H + "coarsen_type": "HMIS"},
@@ -90,7 +92,7 @@ def replay(tmp, t0, n_systems, repeat):
     comm = MPI.COMM_WORLD
     data = [dict(np.load(os.path.join(tmp, f"t{t0:g}_{k:03d}_r{comm.rank}.npz"))) for k in range(n_systems)]
     opts = PETSc.Options()
-    ours = {"ksp_rtol", "ksp_max_it", "pc_type", "sub_pc_type"} | {k for c in CONFIGS.values() for k in c} \
+    ours = {"ksp_rtol", "ksp_max_it", "ksp_norm_type", "pc_type", "sub_pc_type"} | {k for c in CONFIGS.values() for k in c} \
         | {H + "coarsen_type", H + "interp_type", H + "P_max"}
 
     def clear():

@@ -27,7 +27,18 @@ class SolverError(RuntimeError):
     """The KSP did not converge; raised on every rank (the reason is collective)."""
 
 
+# CG stops on the true residual, ||b - A x|| <= rtol ||b|| ("unpreconditioned" norm), not on
+# PETSc's default for CG, the preconditioned residual ||B (b - A x)||.  With a reused
+# preconditioner the two can part company: a BoomerAMG hierarchy built for an earlier step's
+# matrix gave a preconditioned initial residual of 6e12 for ||b|| = 1.2e4, that norm fell
+# by 1e-8 in a single iteration, and CG reported convergence
+# with a true relative residual of 0.28 and a pressure 920 Pa off (rho g h = 2943 Pa): one
+# such step in 30 replayed systems of the slosh case at t = 12 s.  On the true residual the
+# same replays are accurate to 1e-5 Pa and 5-13 % faster (bench/ppe_replay.py; regression
+# test in tests/test_bench.py).  Set only for CG (GMRES with left preconditioning, say,
+# cannot use this norm).
 CODE_DEFAULTS = {"ksp_type": "cg", "pc_type": "hypre", "pc_hypre_type": "boomeramg"}
+CG_DEFAULTS = {"ksp_norm_type": "unpreconditioned"}
 
 # BoomerAMG set-up for these Poisson matrices: PMIS coarsening (De Sterck, Yang & Heys
 # 2006, "Reducing complexity in parallel algebraic multigrid preconditioners") with
@@ -155,6 +166,8 @@ class PPESolver:
         defaults.update(petsc_options or {})
         set_default_options(defaults)
         opts = PETSc.Options()
+        if opts.getString("ksp_type") == "cg":
+            set_default_options(CG_DEFAULTS)
         if opts.getString("pc_type") == "hypre" and opts.getString("pc_hypre_type", "boomeramg") == "boomeramg":
             set_default_options(BOOMERAMG_DEFAULTS)
         self.ksp = self._new_ksp()

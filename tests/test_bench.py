@@ -146,3 +146,39 @@ def test_split_csr_reproduces_the_rows_in_sorted_blocks():
         assert all(first <= c < first + n for c, _ in d) and not any(first <= c < first + n for c, _ in o)
         assert dict(d + o) == want and len(d) + len(o) == len(want)
         assert all(np.diff([c for c, _ in d]) > 0) and all(np.diff([c for c, _ in o]) > 0)
+
+
+def test_stale_preconditioner_cannot_fake_convergence():
+    """Reuse a preconditioner built for a matrix with a tiny identity row on the ordinary
+    Laplacian: on PETSc's preconditioned norm CG 'converged' in one iteration with a true
+    residual of 100 % (the failure seen in the slosh case with a stale BoomerAMG).  The
+    solver stops on the true residual, so the answer must satisfy the tolerance."""
+    comm = MPI.COMM_WORLD
+    n, rtol = 40, 1e-8
+    r, p = comm.Get_rank(), comm.Get_size()
+    lo, hi = r * n // p, (r + 1) * n // p
+
+    def rows(tiny=None):
+        ptr, cols, vals = [0], [], []
+        for i in range(lo, hi):
+            entries = [(i, 1e-10)] if i == tiny else \
+                [(i, 2.0)] + [(j, -1.0) for j in (i - 1, i + 1) if 0 <= j < n and j != tiny]
+            cols += [c for c, _ in entries]
+            vals += [v for _, v in entries]
+            ptr.append(len(cols))
+        return np.array(ptr), np.array(cols), np.array(vals)
+
+    s = PPESolver(comm, rtol=rtol, max_it=500, petsc_options={"pc_type": "jacobi"}, pc_reuse=10)
+    b = np.ones(hi - lo)
+    s.assemble(*rows(tiny=20))
+    s.solve(b)
+    s.assemble(*rows())
+    x, _ = s.solve(b)
+    xv, bv = s.A.createVecRight(), s.A.createVecLeft()
+    xv.array[:] = x
+    bv.array[:] = b
+    res = s.A.createVecLeft()
+    s.A.mult(xv, res)
+    res.aypx(-1.0, bv)
+    assert res.norm() <= 10 * rtol * bv.norm()
+    s.destroy()
