@@ -77,6 +77,17 @@ def test_natural_period_extraction_recovers_a_damped_oscillation():
         extract(t, np.full_like(t, 0.3))
 
 
+def test_natural_period_extraction_is_not_fooled_by_extra_crossings():
+    """A splashing wall adds zero crossings; the fit must still find the first mode (with
+    the up-crossing start the box case's decay was fitted at 0.598 s instead of 1.16 s)."""
+    t = np.arange(0, 4.4, 0.01)
+    period, zeta = 1.16, 0.01
+    wd = 2 * np.pi / period
+    s = np.exp(-zeta * wd * t) * np.sin(wd * t) + 0.4 * np.sin(5.3 * wd * t + 0.7)
+    p, z, _ = extract(t, s)
+    assert abs(p - period) < 0.02
+
+
 def test_gauges_and_pressure_probes_read_still_water(comm, shared_tmp):
     case = load_case(os.path.join(CASES, "slosh_box_baffle.yaml"),
                      ["time.t_end=0.05", "motion.type=none", "output.snapshots=false",

@@ -47,7 +47,7 @@ def extract(t, s, skip=0.0):
 
     Fits s = c + exp(-zeta w t)(a sin w_d t + b cos w_d t), w_d = w sqrt(1 - zeta^2), by
     least squares: linear in (c, a, b), a grid search then a refinement in (w, zeta), started
-    from the up-crossing period.  The period is 2 pi / w_d.  A fit uses the whole record, so
+    from the periodogram's peak.  The period is 2 pi / w_d.  A fit uses the whole record, so
     it is far less sensitive to particle-scale noise on the signal than single crossings.
     A negative damping ratio means the oscillation grew: it is reported, not clipped.
     ``skip`` drops the start of the record.
@@ -58,7 +58,13 @@ def extract(t, s, skip=0.0):
     c = up_crossings(t, s - s.mean())
     if len(c) < 2:
         raise ValueError("the signal has fewer than two up-crossings: no period can be measured")
-    w0 = 2 * math.pi / float(np.mean(np.diff(c)))
+    # start from the strongest peak of the periodogram, not from the mean spacing of the
+    # up-crossings: splashes at a wall add crossings, and on the box case's noisy record
+    # the crossings gave half the period and the fit locked onto 0.598 s (zeta -0.25)
+    dt = float(np.median(np.diff(t)))
+    spec = np.abs(np.fft.rfft(s - s.mean(), 16 * len(s)))
+    freq = np.fft.rfftfreq(16 * len(s), dt)
+    w0 = 2 * math.pi * float(freq[1:][np.argmax(spec[1:])])
     best = (np.inf, w0, 0.0)
     for w in w0 * np.linspace(0.8, 1.2, 81):
         for z in np.linspace(-0.05, 0.2, 51):
