@@ -5,7 +5,7 @@
 The 400 calm steps of ``bench/solvers.py`` say little about the violent phase of the
 sloshing, where a step's PPE costs twice as much.  This records the PPE systems (each
 rank's CSR rows and right-hand side) of ``--systems`` consecutive steps starting at each
-time of ``--at`` (seconds) of ``cases/slosh.yaml`` with the current defaults, then solves
+time of ``--at`` (seconds) of ``cases/slosh.yaml`` with its own settings, then solves
 the same sequences with each configuration below through :class:`sph_petsc.ppe.PPESolver`
 (assembly + set-up + solve, with its preconditioner reuse, CG stopping on the true
 residual unless stated), ``--repeat`` times
@@ -28,15 +28,16 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 H = "pc_hypre_boomeramg_"
+PMIS = {H + "coarsen_type": "PMIS", H + "interp_type": "ext+i", H + "P_max": 4}
 CONFIGS = {
-    "BoomerAMG, this version's defaults (PMIS, ext+i, P_max 4)": {},
-    "the same, stopping on the preconditioned residual (PETSc's default for CG)": {"ksp_norm_type": "preconditioned"},
-    "BoomerAMG, PETSc's defaults (Falgout, classical)": {H + "coarsen_type": "Falgout",
-                                                         H + "interp_type": "classical", H + "P_max": 0},
-    "BoomerAMG, HMIS, ext+i, P_max 4": {H + "coarsen_type": "HMIS"},
-    "BoomerAMG defaults + Jacobi smoother": {H + "relax_type_all": "Jacobi",
-                                             H + "relax_type_coarse": "Gaussian-elimination"},
-    "BoomerAMG defaults + aggressive coarsening (agg_nl 1)": {H + "agg_nl": 1},
+    "BoomerAMG, PMIS + ext+i + P_max 4 (the sloshing cases' setting)": PMIS,
+    "the same, stopping on the preconditioned residual (PETSc's default for CG)":
+        dict(PMIS, ksp_norm_type="preconditioned"),
+    "BoomerAMG, PETSc's settings (Falgout, classical; the code's default)": {},
+    "BoomerAMG, HMIS + ext+i + P_max 4": dict(PMIS, **{H + "coarsen_type": "HMIS"}),
+    "BoomerAMG, PMIS + ext+i + Jacobi smoother": dict(PMIS, **{H + "relax_type_all": "Jacobi",
+                                                        H + "relax_type_coarse": "Gaussian-elimination"}),
+    "BoomerAMG, PMIS + ext+i + aggressive coarsening (agg_nl 1)": dict(PMIS, **{H + "agg_nl": 1}),
     "block Jacobi / ICC(0)": {"pc_type": "bjacobi", "sub_pc_type": "icc"},
 }
 

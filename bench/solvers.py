@@ -4,8 +4,8 @@
 
 Runs ``cases/slosh.yaml`` (3162 particles) for ``--steps`` steps and a 2D standing wave at
 dx = 1.25 mm (153 600 fluid particles, > 100 000 in all) for ``--big-steps`` steps with each
-configuration below (the large case: BoomerAMG rebuilt and reused with this version's and
-with PETSc's settings, GAMG and ICC), and reports the PPE iterations (mean), the PPE
+configuration below (the large case: BoomerAMG rebuilt and reused with its case file's
+PETSc settings and with PMIS, GAMG and ICC), and reports the PPE iterations (mean), the PPE
 set-up + solve time and
 the assembly time per step (``ppe_solve`` and ``ppe_assembly`` phases, max over ranks), the
 whole step, and the effect on the result: the largest pressure difference against the
@@ -28,17 +28,21 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 from accuracy import run_case, write_results  # noqa: E402
 
-PETSC_AMG = ["solver.petsc_options={pc_hypre_boomeramg_coarsen_type: Falgout, pc_hypre_boomeramg_interp_type: "
-             "classical, pc_hypre_boomeramg_P_max: 0}"]
-AMG_JACOBI = ["solver.petsc_options={pc_hypre_boomeramg_relax_type_all: Jacobi, "
-              "pc_hypre_boomeramg_relax_type_coarse: Gaussian-elimination}"]
+# explicit settings (each replaces the case's solver.petsc_options; the slosh case's own is PMIS)
+PETSC_AMG = ["solver.petsc_options={}"]
+PMIS = "pc_hypre_boomeramg_coarsen_type: PMIS, pc_hypre_boomeramg_interp_type: ext+i, pc_hypre_boomeramg_P_max: 4"
+PMIS_AMG = ["solver.petsc_options={" + PMIS + "}"]
+PMIS_JACOBI = ["solver.petsc_options={" + PMIS + ", pc_hypre_boomeramg_relax_type_all: Jacobi, "
+               "pc_hypre_boomeramg_relax_type_coarse: Gaussian-elimination}"]
 CONFIGS = [
-    ("CG + BoomerAMG, rebuilt every step", ["solver.pc_reuse=0"]),
-    ("CG + BoomerAMG, reused <= 10 steps (default)", ["solver.pc_reuse=10"]),
-    ("CG + BoomerAMG, reused <= 10 steps, previous p' as guess", ["solver.pc_reuse=10", "solver.initial_guess=previous"]),
-    ("CG + BoomerAMG with PETSc's defaults (Falgout, classical), every step", ["solver.pc_reuse=0"] + PETSC_AMG),
-    ("CG + BoomerAMG with PETSc's defaults, reused <= 10 steps", ["solver.pc_reuse=10"] + PETSC_AMG),
-    ("CG + BoomerAMG with a Jacobi smoother, reused <= 10 steps", ["solver.pc_reuse=10"] + AMG_JACOBI),
+    ("CG + BoomerAMG as in the case file, rebuilt every step", ["solver.pc_reuse=0"]),
+    ("CG + BoomerAMG as in the case file, reused <= 10 steps (default)", ["solver.pc_reuse=10"]),
+    ("the same, previous p' as guess", ["solver.pc_reuse=10", "solver.initial_guess=previous"]),
+    ("CG + BoomerAMG, PETSc's settings (Falgout, classical), every step", ["solver.pc_reuse=0"] + PETSC_AMG),
+    ("CG + BoomerAMG, PETSc's settings, reused <= 10 steps", ["solver.pc_reuse=10"] + PETSC_AMG),
+    ("CG + BoomerAMG, PMIS + ext+i + P_max 4, every step", ["solver.pc_reuse=0"] + PMIS_AMG),
+    ("CG + BoomerAMG, PMIS + ext+i + P_max 4, reused <= 10 steps", ["solver.pc_reuse=10"] + PMIS_AMG),
+    ("CG + BoomerAMG, PMIS + ext+i + Jacobi smoother, reused <= 10 steps", ["solver.pc_reuse=10"] + PMIS_JACOBI),
     ("CG + GAMG, every step", ["solver.pc_reuse=0", "solver.petsc_options={pc_type: gamg}"]),
     ("CG + GAMG, reused <= 10 steps", ["solver.pc_reuse=10", "solver.petsc_options={pc_type: gamg}"]),
     ("CG + block Jacobi / ICC(0), every step", ["solver.pc_reuse=0",
@@ -46,7 +50,9 @@ CONFIGS = [
     ("CG + block Jacobi / ICC(0), reused <= 10 steps", ["solver.pc_reuse=10",
                                                         "solver.petsc_options={pc_type: bjacobi, sub_pc_type: icc}"]),
 ]
-BIG_CONFIGS = (0, 1, 3, 4, 6, 8)   # on the large case: AMG rebuilt / reused (ours, PETSc's), GAMG, ICC
+# on the large case (the standing wave's case file uses PETSc's settings, so rows 3-4 repeat
+# rows 0-1 there and are skipped): rebuilt / reused, PMIS, GAMG, ICC
+BIG_CONFIGS = (0, 1, 5, 6, 8, 10)
 CASES = {
     "slosh": ("slosh.yaml", lambda steps: [f"time.t_end={steps * 1e-3}", f"time.output_interval={steps * 1e-3}"]),
     "wave_153k": ("standing_wave.yaml", lambda steps: ["particles.spacing=0.00125", f"time.t_end={steps * 1e-3}",

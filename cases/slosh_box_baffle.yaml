@@ -27,7 +27,7 @@ motion:
   type: harmonic
   axis: x
   amplitude: 0.0033
-  period: 1.1943   # measured: natural_period (see header), this version
+  period: 1.1579   # measured: natural_period (see header), this version
 structures:
   - {type: box, name: box_left, lo: [0.05, 0.10], hi: [0.15, 0.20]}
   - {type: box, name: box_right, lo: [0.65, 0.10], hi: [0.75, 0.20]}
@@ -40,3 +40,11 @@ probes:
   pressure:
     - {at: [0.0, 0.05], name: left_wall_z005}
     - {at: [0.0, 0.29], name: left_wall_z029}
+solver:
+  # BoomerAMG with PMIS coarsening and ext+i interpolation (at most 4 entries a row): on
+  # this 3162-particle tank 20 % cheaper in the violent phase than PETSc's Falgout +
+  # classical (bench/ppe_replay.py); on large systems dearer (README, PPE solver study)
+  petsc_options:
+    pc_hypre_boomeramg_coarsen_type: PMIS
+    pc_hypre_boomeramg_interp_type: ext+i
+    pc_hypre_boomeramg_P_max: 4

@@ -29,7 +29,7 @@ motion:
   type: harmonic
   axis: x
   amplitude: 0.0033
-  period: 1.0754   # measured: natural_period (see header), this version
+  period: 1.0743   # measured: natural_period (see header), this version
 structures:
   - {type: plate, name: L_left_wall, points: [[0.01, 0.20], [0.01, 0.335]], thickness: 0.02}
   - {type: plate, name: L_left_lip, points: [[0.0, 0.335], [0.115, 0.335]], thickness: 0.03}
@@ -45,3 +45,11 @@ probes:
   pressure:
     - {at: [0.02, 0.05], name: left_plate_z005}
     - {at: [0.02, 0.29], name: left_plate_z029}
+solver:
+  # BoomerAMG with PMIS coarsening and ext+i interpolation (at most 4 entries a row): on
+  # this 3162-particle tank 20 % cheaper in the violent phase than PETSc's Falgout +
+  # classical (bench/ppe_replay.py); on large systems dearer (README, PPE solver study)
+  petsc_options:
+    pc_hypre_boomeramg_coarsen_type: PMIS
+    pc_hypre_boomeramg_interp_type: ext+i
+    pc_hypre_boomeramg_P_max: 4

@@ -40,21 +40,14 @@ class SolverError(RuntimeError):
 CODE_DEFAULTS = {"ksp_type": "cg", "pc_type": "hypre", "pc_hypre_type": "boomeramg"}
 CG_DEFAULTS = {"ksp_norm_type": "unpreconditioned"}
 
-# BoomerAMG set-up for these Poisson matrices: PMIS coarsening (De Sterck, Yang & Heys
-# 2006, "Reducing complexity in parallel algebraic multigrid preconditioners") with
-# extended+i interpolation truncated to 4 entries a row (De Sterck, Falgout, Nolting & Yang
-# 2008, "Distance-two interpolation for parallel algebraic multigrid"): hypre's recommended
-# low-complexity combination, in place of PETSc's Falgout + classical interpolation.  On
-# the slosh case's PPE it gives 5 levels and operator complexity 1.33 where the defaults
-# give 7 and 1.73 (-pc_hypre_boomeramg_print_statistics).  Smoother (hybrid symmetric
-# Gauss-Seidel), strength threshold (0.25) and cycle stay PETSc's defaults.  Measured by
-# replaying 30 recorded PPE systems of the slosh case with reuse (README, "PPE solver
-# study"): 20 % less set-up + solve time in the violent phase (t = 12 s), no change in the
-# calm phase (t = 2 s).  Set only when the preconditioner is BoomerAMG; each can be
-# overridden on the command line or in the case's solver.petsc_options.
-BOOMERAMG_DEFAULTS = {"pc_hypre_boomeramg_coarsen_type": "PMIS",
-                      "pc_hypre_boomeramg_interp_type": "ext+i",
-                      "pc_hypre_boomeramg_P_max": 4}
+# BoomerAMG itself runs with PETSc's and hypre's defaults (Falgout coarsening, classical
+# interpolation, hybrid symmetric Gauss-Seidel).  PMIS coarsening with extended+i
+# interpolation truncated to 4 entries a row (De Sterck, Yang & Heys 2006; De Sterck,
+# Falgout, Nolting & Yang 2008) was measured both ways and is a per-case choice: on the
+# 3162-particle slosh case it is 20 % cheaper in the violent phase (5 levels instead of 7,
+# operator complexity 1.33 instead of 1.73; bench/ppe_replay.py), on the 158 000-particle
+# standing wave it is 34-59 % dearer (bench/solvers.py).  The sloshing case files set it in
+# solver.petsc_options.
 
 
 def _option_text(v):
@@ -168,8 +161,6 @@ class PPESolver:
         opts = PETSc.Options()
         if opts.getString("ksp_type") == "cg":
             set_default_options(CG_DEFAULTS)
-        if opts.getString("pc_type") == "hypre" and opts.getString("pc_hypre_type", "boomeramg") == "boomeramg":
-            set_default_options(BOOMERAMG_DEFAULTS)
         self.ksp = self._new_ksp()
         self.max_it = self.ksp.getTolerances()[3]   # after the options: -ksp_max_it wins
         self.A = None

@@ -28,13 +28,16 @@ def laplacian_1d(n, shift):
 
 def test_reused_preconditioner_and_warm_start_give_the_same_solutions():
     """Across a sequence of changing SPD systems, reuse and a warm start must not change
-    the converged solutions, and reuse must skip most set-ups."""
+    the converged solutions, and reuse must skip most set-ups.  The shift varies by 2 %
+    between steps: with CG stopping on the true residual, 5 % took a stale preconditioner
+    from 3 to 7-8 iterations on this 1D system (where AMG is nearly exact), and the
+    rebuild rule (+3 iterations) fired every other step."""
     sols = {}
     for reuse, warm in ((0, False), (5, False), (5, True)):
         s = PPESolver(MPI.COMM_WORLD, rtol=1e-12, max_it=1000, pc_reuse=reuse, guess_previous=warm)
         out = []
         for k in range(12):
-            ptr, cols, vals, lo, hi = laplacian_1d(400, 0.01 * (1 + 0.05 * (k % 3)))
+            ptr, cols, vals, lo, hi = laplacian_1d(400, 0.01 * (1 + 0.02 * (k % 3)))
             s.assemble(ptr, cols, vals)
             x, its = s.solve(np.sin(0.05 * np.arange(lo, hi)) + 0.01 * k)
             out.append(x)
@@ -121,6 +124,23 @@ def test_profile_benchmark_smoke(tmp_path):
     for r in raw:
         assert 50 < sum(r["shares"].values()) <= 101 * r["ranks"]      # the phases cover the step
         assert r["peak_bytes"] > 10 * 2 ** 20                          # a real measurement, summed over ranks
+
+
+@pytest.mark.serial_only
+def test_ppe_replay_benchmark_smoke(tmp_path):
+    proc = run_script(["bench/ppe_replay.py", "--at", "0.02", "--systems", "3", "--repeat", "1",
+                       "--out", str(tmp_path)])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    table = open(tmp_path / "ppe_replay.md").read()
+    assert table.count("| 0.02 |") >= 6 and "preconditioned residual" in table
+
+
+@pytest.mark.serial_only
+def test_amg_cost_benchmark_smoke():
+    proc = run_script(["bench/amg_cost.py", "--sizes", "10", "20", "--repeat", "1"])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    rows = [ln for ln in proc.stdout.splitlines() if ln.startswith("| 1 |") or ln.startswith("| 2 |")]
+    assert len(rows) == 4
 
 
 def test_split_csr_reproduces_the_rows_in_sorted_blocks():
