@@ -46,7 +46,7 @@ CG_DEFAULTS = {"ksp_norm_type": "unpreconditioned"}
 # Falgout, Nolting & Yang 2008) was measured both ways and is a per-case choice: on the
 # 3162-particle slosh case it is 20 % cheaper in the violent phase (5 levels instead of 7,
 # operator complexity 1.33 instead of 1.73; bench/ppe_replay.py), on the 158 000-particle
-# standing wave it is 34-59 % dearer (bench/solvers.py).  The sloshing case files set it in
+# standing wave it is 44-61 % dearer (bench/solvers.py).  The sloshing case files set it in
 # solver.petsc_options.
 
 
