@@ -202,3 +202,19 @@ def test_stale_preconditioner_cannot_fake_convergence():
     res.aypx(-1.0, bv)
     assert res.norm() <= 10 * rtol * bv.norm()
     s.destroy()
+
+
+@pytest.mark.serial_only
+def test_particle_quality_smoke(tmp_path):
+    out = tmp_path / "run"
+    proc = run_script(["-m", "sph_petsc", "cases/hydrostatic.yaml", "--out", str(out), "--quiet",
+                       "--set", "time.t_end=0.02", "--set", "time.output_interval=0.01"])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    png = tmp_path / "map.png"
+    proc = run_script(["bench/particle_quality.py", str(out), "--times", "0.02", "--map", "0.02", "--map-out", str(png)])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    rows = {ln.split("|")[1].strip(): ln for ln in proc.stdout.splitlines() if ln.startswith("| ")}
+    assert {"next to a solid", "free-surface layer", "bulk"} <= set(rows)
+    assert png.stat().st_size > 1000
+    # still water: no particle-scale velocity at all
+    assert float(rows["bulk"].split("|")[3]) < 1e-3
