@@ -47,14 +47,23 @@ ERROR_KEYS = ("pressure_rms", "period", "damping_excess", "front_rms", "front_rm
 ZETA_LAMINAR = -math.log(0.95) / 20 / (2 * math.pi)   # 5 % amplitude loss in 20 periods
 
 
+def mpi_env():
+    """The environment for mpirun from a benchmark: root allowed, oversubscription allowed
+    (more ranks than cores), one thread per rank."""
+    return dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+                OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1")
+
+
+def mpirun(ranks, *args):
+    """The command line that runs this interpreter with ``args`` on ``ranks`` MPI ranks."""
+    return ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, *args]
+
+
 def run_case(case, out, overrides, ranks):
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1")
-    cmd = ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, "-m", "sph_petsc",
-           os.path.join(ROOT, "cases", case), "--out", out, "--quiet"]
+    cmd = mpirun(ranks, "-m", "sph_petsc", os.path.join(ROOT, "cases", case), "--out", out, "--quiet")
     for o in overrides:
         cmd += ["--set", o]
-    proc = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
+    proc = subprocess.run(cmd, env=mpi_env(), cwd=ROOT, capture_output=True, text=True)
     path = os.path.join(out, "summary.json")
     if not os.path.exists(path):   # the run aborted before writing its summary
         last = [ln for ln in proc.stderr.splitlines() if ln.strip()][-1:] if proc.stderr else ["?"]

@@ -19,6 +19,8 @@ import time
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+from accuracy import mpi_env, mpirun  # noqa: E402
 
 
 def laplacian_rows(m, lo, hi):
@@ -89,12 +91,9 @@ def main():
     print("| ranks | rows | set-up [ms] | set-up per row [µs] | V-cycle [ms] | V-cycle per row [µs] |")
     print("|---|---|---|---|---|---|")
     sys.stdout.flush()
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1")
     for r in args.ranks:
-        subprocess.run(["mpirun", "-n", str(r), "--bind-to", "none", "--quiet", sys.executable,
-                        os.path.abspath(__file__), "--worker", "--repeat", str(args.repeat),
-                        "--sizes", *[str(m) for m in args.sizes]], env=env, cwd=ROOT, check=True)
+        subprocess.run(mpirun(r, os.path.abspath(__file__), "--worker", "--repeat", str(args.repeat),
+                              "--sizes", *[str(m) for m in args.sizes]), env=mpi_env(), cwd=ROOT, check=True)
 
 
 if __name__ == "__main__":

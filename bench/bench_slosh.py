@@ -17,16 +17,15 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+from accuracy import mpi_env, mpirun  # noqa: E402
 from sph_petsc.timing import PHASES  # noqa: E402
 
 
 def run(ranks, steps, out, extra):
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1")
-    cmd = ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, "-m", "sph_petsc",
-           os.path.join(ROOT, "cases", "slosh.yaml"), "--out", out, "--quiet",
-           "--set", f"time.t_end={steps * 1e-3}", "--set", "output.snapshots=false"] + extra
-    subprocess.run(cmd, check=True, env=env, cwd=ROOT)
+    cmd = mpirun(ranks, "-m", "sph_petsc", os.path.join(ROOT, "cases", "slosh.yaml"), "--out", out, "--quiet",
+                 "--set", f"time.t_end={steps * 1e-3}", "--set", "output.snapshots=false") + extra
+    subprocess.run(cmd, check=True, env=mpi_env(), cwd=ROOT)
     with open(os.path.join(out, "summary.json")) as fh:
         return json.load(fh)
 

@@ -27,6 +27,9 @@ import time
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+from accuracy import mpi_env, mpirun, write_results  # noqa: E402
+
 H = "pc_hypre_boomeramg_"
 PMIS = {H + "coarsen_type": "PMIS", H + "interp_type": "ext+i", H + "P_max": 4}
 CONFIGS = {
@@ -157,12 +160,9 @@ def main():
         return worker(args)
     os.makedirs(args.out, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-                   OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1")
-        cmd = ["mpirun", "-n", str(args.ranks), "--bind-to", "none", "--quiet", sys.executable, os.path.abspath(__file__),
-               "--worker", "--tmp", tmp, "--systems", str(args.systems), "--repeat", str(args.repeat),
-               "--at", *[str(t) for t in args.at]]
-        subprocess.run(cmd, env=env, cwd=ROOT, check=True)
+        cmd = mpirun(args.ranks, os.path.abspath(__file__), "--worker", "--tmp", tmp, "--systems", str(args.systems),
+                     "--repeat", str(args.repeat), "--at", *[str(t) for t in args.at])
+        subprocess.run(cmd, env=mpi_env(), cwd=ROOT, check=True)
         with open(os.path.join(tmp, "replay.json")) as fh:
             res = json.load(fh)
     rows = [f"slosh.yaml PPE systems replayed on {args.ranks} ranks: {args.systems} consecutive steps from each time, "
@@ -174,12 +174,7 @@ def main():
             ms = float(np.median([r["ms"] for r in reps]))
             rows.append(f"| {t0} | {name} | {ms:.2f} | {reps[0]['its']:.1f} | {reps[0]['setups']} | "
                         f"{max(r['err'] for r in reps):.1e} |")
-    table = "\n".join(rows)
-    print(table)
-    with open(os.path.join(args.out, "ppe_replay.md"), "w") as fh:
-        fh.write(table + "\n")
-    with open(os.path.join(args.out, "ppe_replay.json"), "w") as fh:
-        json.dump(res, fh, indent=1)
+    write_results(args.out, "ppe_replay", "\n".join(rows), res)
 
 
 if __name__ == "__main__":

@@ -12,14 +12,16 @@ from conftest import ROOT
 from sph_petsc.ppe import PPESolver
 
 
-def laplacian_1d(n, shift):
-    """CSR of a 1D Dirichlet Laplacian plus shift*I on n rows owned by this rank (global cols)."""
+def laplacian_1d(n, shift, tiny=None):
+    """CSR of a 1D Dirichlet Laplacian plus shift*I on n rows owned by this rank (global cols);
+    row ``tiny``, if given, is the decoupled identity row 1e-10 p_tiny = b_tiny."""
     comm = MPI.COMM_WORLD
     r, p = comm.Get_rank(), comm.Get_size()
     lo, hi = r * n // p, (r + 1) * n // p
     ptr, cols, vals = [0], [], []
     for i in range(lo, hi):
-        row = [(i, 2.0 + shift)] + [(j, -1.0) for j in (i - 1, i + 1) if 0 <= j < n]
+        row = [(i, 1e-10)] if i == tiny else \
+            [(i, 2.0 + shift)] + [(j, -1.0) for j in (i - 1, i + 1) if 0 <= j < n and j != tiny]
         cols += [c for c, _ in row]
         vals += [v for _, v in row]
         ptr.append(len(cols))
@@ -175,24 +177,12 @@ def test_stale_preconditioner_cannot_fake_convergence():
     solver stops on the true residual, so the answer must satisfy the tolerance."""
     comm = MPI.COMM_WORLD
     n, rtol = 40, 1e-8
-    r, p = comm.Get_rank(), comm.Get_size()
-    lo, hi = r * n // p, (r + 1) * n // p
-
-    def rows(tiny=None):
-        ptr, cols, vals = [0], [], []
-        for i in range(lo, hi):
-            entries = [(i, 1e-10)] if i == tiny else \
-                [(i, 2.0)] + [(j, -1.0) for j in (i - 1, i + 1) if 0 <= j < n and j != tiny]
-            cols += [c for c, _ in entries]
-            vals += [v for _, v in entries]
-            ptr.append(len(cols))
-        return np.array(ptr), np.array(cols), np.array(vals)
-
     s = PPESolver(comm, rtol=rtol, max_it=500, petsc_options={"pc_type": "jacobi"}, pc_reuse=10)
+    ptr, cols, vals, lo, hi = laplacian_1d(n, 0.0, tiny=20)
     b = np.ones(hi - lo)
-    s.assemble(*rows(tiny=20))
+    s.assemble(ptr, cols, vals)
     s.solve(b)
-    s.assemble(*rows())
+    s.assemble(*laplacian_1d(n, 0.0)[:3])
     x, _ = s.solve(b)
     xv, bv = s.A.createVecRight(), s.A.createVecLeft()
     xv.array[:] = x
