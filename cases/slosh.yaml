@@ -37,7 +37,7 @@ solver:
   rtol: 1.0e-8
   max_it: 500
   # BoomerAMG with PMIS coarsening and ext+i interpolation (at most 4 entries a row): on
-  # this 3162-particle tank 20 % cheaper in the violent phase than PETSc's Falgout +
+  # this 3162-particle tank 18 % cheaper in the violent phase than PETSc's Falgout +
   # classical (bench/ppe_replay.py); on large systems dearer (README, PPE solver study)
   petsc_options:
     pc_hypre_boomeramg_coarsen_type: PMIS

@@ -47,7 +47,7 @@ probes:
     - {at: [0.02, 0.29], name: left_plate_z029}
 solver:
   # BoomerAMG with PMIS coarsening and ext+i interpolation (at most 4 entries a row): on
-  # this 3162-particle tank 20 % cheaper in the violent phase than PETSc's Falgout +
+  # this 3162-particle tank 18 % cheaper in the violent phase than PETSc's Falgout +
   # classical (bench/ppe_replay.py); on large systems dearer (README, PPE solver study)
   petsc_options:
     pc_hypre_boomeramg_coarsen_type: PMIS

@@ -33,9 +33,10 @@ class SolverError(RuntimeError):
 # matrix gave a preconditioned initial residual of 6e12 for ||b|| = 1.2e4, that norm fell
 # by 1e-8 in a single iteration, and CG reported convergence
 # with a true relative residual of 0.28 and a pressure 920 Pa off (rho g h = 2943 Pa): one
-# such step in 30 replayed systems of the slosh case at t = 12 s.  On the true residual the
-# same replays are accurate to 1e-5 Pa and 5-13 % faster (bench/ppe_replay.py; regression
-# test in tests/test_bench.py).  Set only for CG (GMRES with left preconditioning, say,
+# such step in 30 systems of the slosh case recorded at t = 12 s from a run of the commit
+# before this choice, and replayed.  On the true residual that replay was accurate to 1e-5
+# Pa, and bench/ppe_replay.py's own replays are 8-13 % faster (regression test in
+# tests/test_bench.py).  Set only for CG (GMRES with left preconditioning, say,
 # cannot use this norm).
 CODE_DEFAULTS = {"ksp_type": "cg", "pc_type": "hypre", "pc_hypre_type": "boomeramg"}
 CG_DEFAULTS = {"ksp_norm_type": "unpreconditioned"}
@@ -44,7 +45,7 @@ CG_DEFAULTS = {"ksp_norm_type": "unpreconditioned"}
 # interpolation, hybrid symmetric Gauss-Seidel).  PMIS coarsening with extended+i
 # interpolation truncated to 4 entries a row (De Sterck, Yang & Heys 2006; De Sterck,
 # Falgout, Nolting & Yang 2008) was measured both ways and is a per-case choice: on the
-# 3162-particle slosh case it is 20 % cheaper in the violent phase (5 levels instead of 7,
+# 3162-particle slosh case it is 18 % cheaper in the violent phase (5 levels instead of 7,
 # operator complexity 1.33 instead of 1.73; bench/ppe_replay.py), on the 158 000-particle
 # standing wave it is 44-61 % dearer (bench/solvers.py).  The sloshing case files set it in
 # solver.petsc_options.
