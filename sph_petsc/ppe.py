@@ -156,6 +156,7 @@ class PPESolver:
         self._its_last = 0
         self.setups = 0
         self.retries = 0
+        self.wasted_iterations = 0   # iterations of stale solves that gave up
         defaults = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
         defaults.update(petsc_options or {})
         set_default_options(defaults)
@@ -229,25 +230,28 @@ class PPESolver:
         self.ksp.setInitialGuessNonzero(bool(warm))
         self.ksp.setOperators(A)
         self.ksp.getPC().setReusePreconditioner(not rebuild)
-        # a stale preconditioner gets a short leash: past 3x its fresh count + 10 iterations
-        # the solve stops and is repeated with a fresh one (below)
-        self.ksp.setTolerances(max_it=self.max_it if rebuild else min(self.max_it, 3 * self._its_fresh + 10))
+        self.ksp.setTolerances(max_it=self.max_it if rebuild else self.stale_limit())
         self.ksp.solve(b, x)
         reason = self.ksp.getConvergedReason()
         its = self.ksp.getIterationNumber()
+        its_fresh = its if rebuild else None
         if reason < 0 and not rebuild:
-            # a stale preconditioner can fail where a fresh one does not (a row that was an
-            # identity row is now a weakly coupled wall row): rebuild it and solve again
+            # the stale preconditioner gave up at its leash: rebuild it and solve again
             self.retries += 1
             rebuild = True
             x.set(0.0)
+            self.ksp.setInitialGuessNonzero(False)
             self.ksp.getPC().setReusePreconditioner(False)
             self.ksp.setTolerances(max_it=self.max_it)
             self.ksp.solve(b, x)
             reason = self.ksp.getConvergedReason()
-            its += self.ksp.getIterationNumber()
+            its_fresh = self.ksp.getIterationNumber()
+            its += its_fresh
+            self.wasted_iterations += its - its_fresh
         if rebuild:
-            self._its_fresh, self._since_setup = its, 0
+            # the reference count is the fresh solve's alone: counting the failed stale
+            # attempt in it would raise the next leash each time (31 -> 124 -> 403 -> max_it)
+            self._its_fresh, self._since_setup = its_fresh, 0
             self.setups += 1
         self._since_setup += 1
         self._its_last = its
@@ -259,6 +263,18 @@ class PPESolver:
             raise SolverError(f"PPE solve did not converge: {_REASONS.get(reason, reason)} after {its} iterations "
                               f"(residual {self.ksp.getResidualNorm():.3e})")
         return sol, its
+
+    def stale_limit(self):
+        """Iteration leash of a solve with a reused preconditioner: 2 n_fresh + 2.
+
+        n_fresh is the iteration count of the last solve with a freshly built
+        preconditioner.  CG's cost is iterations x V-cycles, and a BoomerAMG set-up costs a
+        few V-cycles (bench/amg_cost.py), so a stale preconditioner that needs more than
+        about twice the fresh count is already dearer than a rebuild plus a fresh solve;
+        past the leash the solve stops and is repeated with a rebuilt preconditioner.  The
+        worst case therefore costs (3 n_fresh + 2) iterations plus one set-up, never max_it.
+        """
+        return min(self.max_it, 2 * self._its_fresh + 2)
 
     def describe(self):
         pc = self.ksp.getPC()

@@ -194,6 +194,37 @@ def test_stale_preconditioner_cannot_fake_convergence():
     s.destroy()
 
 
+def test_stale_preconditioner_gives_up_at_a_bound_tied_to_the_fresh_count():
+    """Alternate two systems with one row layout, so that every reused preconditioner is
+    built for the other matrix and fails.  Each solve must cost at most the leash
+    (2 n_fresh + 2) plus one fresh solve, step after step, never up to max_it.  The old
+    rule stored the failed attempt's iterations in n_fresh, so the leash grew each step
+    until a stale solve ran to max_it (the 200-507 iterations of the 3D dam break)."""
+    comm = MPI.COMM_WORLD
+    n = 200
+    s = PPESolver(comm, rtol=1e-10, max_it=5000, petsc_options={"pc_type": "jacobi"}, pc_reuse=10)
+    ptr, cols, vals, lo, hi = laplacian_1d(n, 0.01)
+    scale = 10.0 ** (1 * np.sin(0.37 * np.arange(n)))   # D A D: Jacobi undoes D, a stale Jacobi does not
+    rows = np.repeat(np.arange(lo, hi), np.diff(ptr))
+    systems = [(ptr, cols, vals, lo, hi), (ptr, cols, vals * scale[rows] * scale[cols], lo, hi)]
+    fresh = []
+    for a in systems:   # each system's fresh iteration count, from a solver without reuse
+        f = PPESolver(comm, rtol=1e-10, max_it=5000, petsc_options={"pc_type": "jacobi"}, pc_reuse=0)
+        f.assemble(*a[:3])
+        fresh.append(f.solve(np.ones(a[4] - a[3]))[1])
+        f.destroy()
+    its = []
+    for k in range(12):
+        a = systems[k % 2]
+        s.assemble(*a[:3])
+        its.append(s.solve(np.ones(a[4] - a[3]))[1])
+    bound = 2 * max(fresh) + 2 + max(fresh)
+    assert max(its) <= bound, (its, fresh)
+    assert s.retries >= 5   # the stale preconditioners did fail: the leash was exercised
+    assert s.wasted_iterations <= s.retries * (2 * max(fresh) + 2)
+    s.destroy()
+
+
 @pytest.mark.serial_only
 def test_particle_quality_smoke(tmp_path):
     out = tmp_path / "run"
