@@ -81,7 +81,7 @@ def record(tmp, t0, n_systems):
     t, step = 0.0, 0
     while step < n0 + n_systems:
         state["on"] = step >= n0
-        sim.parts, _ = scheme.step(sim.parts, t)
+        sim.parts, _ = scheme.step(sim.parts, t, case.time.dt)
         step += 1
         t = step * case.time.dt
     ppe.assemble, ppe.solve = assemble, solve

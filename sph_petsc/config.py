@@ -69,9 +69,14 @@ class Fluid:
 
 @dataclass(frozen=True)
 class Time:
-    dt: float                         # fixed time step [s]
+    dt: typing.Union[float, Literal["auto"]]   # fixed time step [s], or auto (sph_petsc.timestep)
     t_end: float                      # end time [s]
     output_interval: float = 0.1      # HDF5 snapshot interval [s]; 0 = none
+    cfl: float = 0.25                 # C of the step limits C h/|u|max and C sqrt(h/|f|); fixed dt: warn past C h/|u|max
+
+    @property
+    def adaptive(self):
+        return self.dt == "auto"
 
 
 @dataclass(frozen=True)
@@ -102,7 +107,6 @@ class Physics:
     shifting_correction: bool = False  # Taylor-correct u and p of shifted particles (Lind et al. 2012, eq. 23)
     density_relaxation: float = 0.02  # alpha of the density-invariance term in the PPE (Asai et al. 2012); 0 = off
     density_relaxation_band: float = 0.01  # |1 - n/n0| below this is not relaxed
-    cfl: float = 0.25                 # warn when dt > cfl * h / max|u|
 
 
 @dataclass(frozen=True)
@@ -228,8 +232,10 @@ class Case:
             v = getattr(self.fluid, name)
             if not (v > 0 if name == "density" else v >= 0):
                 raise ConfigError(f"fluid.{name}", f"{v} must be {'> 0' if name == 'density' else '>= 0'}")
-        if not self.time.dt > 0:
-            raise ConfigError("time.dt", f"{self.time.dt} must be > 0")
+        if not (self.time.adaptive or self.time.dt > 0):
+            raise ConfigError("time.dt", f"{self.time.dt} must be > 0 or auto")
+        if not 0 < self.time.cfl <= 1:
+            raise ConfigError("time.cfl", f"{self.time.cfl} must lie in (0, 1]")
         if not self.time.t_end > 0:
             raise ConfigError("time.t_end", f"{self.time.t_end} must be > 0")
         if not self.time.output_interval >= 0:
@@ -266,8 +272,6 @@ class Case:
         if not 0 <= self.physics.density_relaxation_band < 1:
             raise ConfigError("physics.density_relaxation_band",
                               f"{self.physics.density_relaxation_band} must lie in [0, 1)")
-        if not self.physics.cfl > 0:
-            raise ConfigError("physics.cfl", f"{self.physics.cfl} must be > 0")
         if not 0 < self.solver.rtol < 1:
             raise ConfigError("solver.rtol", f"{self.solver.rtol} must lie in (0, 1)")
         if self.solver.pc_reuse < 0:
@@ -325,6 +329,14 @@ def _type_name(tp):
 
 def _coerce(value, tp, key):
     origin = typing.get_origin(tp)
+    if origin is typing.Union:   # the first alternative that accepts the value
+        errors = []
+        for alt in typing.get_args(tp):
+            try:
+                return _coerce(value, alt, key)
+            except ConfigError as exc:
+                errors.append(str(exc).split(": ", 1)[-1])
+        raise ConfigError(key, " or ".join(errors))
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             raise ConfigError(key, f"expected a mapping, got {value!r}")

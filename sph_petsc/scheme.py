@@ -80,7 +80,6 @@ class SMACScheme:
         self.eta2 = 0.01 * self.h ** 2
         self.rho = case.fluid.density
         self.nu = case.fluid.viscosity if case.physics.viscosity else 0.0
-        self.dt = case.time.dt
         self.n0 = boundary.full_lattice_density(self.dim, self.dx, self.h, self.alpha)
         self.beta = case.physics.free_surface_threshold
         self.relax = case.physics.density_relaxation
@@ -109,9 +108,9 @@ class SMACScheme:
             f["xy".index(m.axis)] += m.amplitude * omega ** 2 * np.sin(omega * t)
         return f
 
-    def step(self, parts, t):
+    def step(self, parts, t, dt):
         """Advance ``parts`` (owned particles) from t to t + dt; return (parts, StepStats)."""
-        ph, decomp, dt, rho = self.phases, self.decomp, self.dt, self.rho
+        ph, decomp, rho = self.phases, self.decomp, self.rho
         h, alpha, vol, eta2 = self.h, self.alpha, self.vol, self.eta2
         with ph("halo"):
             parts = decomp.migrate(parts)
@@ -228,7 +227,7 @@ class SMACScheme:
         args = (n, indptr, indices, self.h, self.alpha)
         geo = op.geometry(parts.x, parts.kind, *args, self.vol, self.eta2, self.w_dx)
         grad_c, lmat = geo.grad_c, geo.lmat
-        op.shifting(grad_c, parts.u, parts.kind, np.zeros(n, dtype=np.bool_), n, self.h, self.dt, 1.0)
+        op.shifting(grad_c, parts.u, parts.kind, np.zeros(n, dtype=np.bool_), n, self.h, 1e-3, 1.0)
         op.pressure_acceleration(parts.x, parts.p, parts.kind, lmat, *args, self.vol, self.rho)
         op.viscous_acceleration(parts.x, parts.u, parts.kind, *args, self.vol, 1e-6, self.eta2)
         op.divergence(parts.x, parts.u, lmat, *args, self.vol)

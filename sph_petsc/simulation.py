@@ -20,6 +20,7 @@ from .particles import Particles
 from .ppe import PPESolver, SolverError
 from .probes import Gauges, WallElevation
 from .scheme import SMACScheme
+from .timestep import OutputClock, stable_dt
 from .timing import PHASES, Phases
 
 log = logging.getLogger("sph_petsc")
@@ -100,45 +101,66 @@ class Simulation:
     def _global_fluid(self):
         return self.comm.allreduce(int((self.parts.kind[:self.parts.n_owned] == FLUID).sum()), op=MPI.SUM)
 
+    def body_force_magnitude(self, t):
+        return float(np.linalg.norm(self.scheme.body_force(t)))
+
     def run(self):
         case, comm = self.case, self.comm
-        dt, t_end = case.time.dt, case.time.t_end
-        n_steps = int(round(t_end / dt))
-        out_every = int(round(case.time.output_interval / dt)) if case.time.output_interval > 0 else 0
-        elev_every = max(1, int(round(case.output.elevation_interval / dt)))
-        snaps = SnapshotWriter(comm, self.out_dir, case) if case.output.snapshots and out_every else None
+        tc, t_end = case.time, case.time.t_end
+        h = case.particles.h
+        nu = case.fluid.viscosity if case.physics.viscosity else 0.0
+        clock = OutputClock({"snapshot": tc.output_interval if case.output.snapshots else 0.0,
+                             "elevation": case.output.elevation_interval,
+                             "probes": case.probes.interval if self.gauges else 0.0}, t_end)
+        snaps = SnapshotWriter(comm, self.out_dir, case) if "snapshot" in clock.intervals else None
         elev = ElevationCSV(comm, self.out_dir)
-        probe_every = max(1, int(round(case.probes.interval / dt)))
         probes = TimeSeriesCSV(comm, os.path.join(self.out_dir, "probes.csv"), self.gauges.columns) \
             if self.gauges else None
         summary = {"case": case.name, "ranks": self.size, "dim": case.dim, "n_fluid": self.n_fluid,
-                   "n_wall": self.n_wall, "dt": dt, "t_end": t_end, "steps": 0, "status": "running",
+                   "n_wall": self.n_wall, "dt": tc.dt, "t_end": t_end, "steps": 0, "status": "running",
                    "solver": self.ppe.describe()}
-        log.info("%s: %d fluid + %d wall particles, %d steps of %.3g s on %d rank(s), PPE %s",
-                 case.name, self.n_fluid, self.n_wall, n_steps, dt, self.size, summary["solver"])
+        steps_text = "adaptive steps (CFL %.2f)" % tc.cfl if tc.adaptive else \
+            "%d steps of %.3g s" % (int(round(t_end / tc.dt)), tc.dt)
+        log.info("%s: %d fluid + %d wall particles, %s on %d rank(s), PPE %s",
+                 case.name, self.n_fluid, self.n_wall, steps_text, self.size, summary["solver"])
 
         self.scheme.warmup(self.parts)
         t_loop = time.perf_counter()
-        its_all, max_speed, max_elev = [], 0.0, np.full(2, -np.inf)
+        its_all, dts, max_speed, max_elev = [], [], 0.0, np.full(2, -np.inf)
         cfl_warned = False
-        h = case.particles.h
         step, t = 0, 0.0
+        speed = comm.allreduce(float(np.sqrt((self.parts.u ** 2).sum(axis=1).max())) if self.parts.n_owned else 0.0,
+                               op=MPI.MAX)
+        limit = "fixed"
         next_progress = t_loop + case.output.progress_interval
+        snap_index = 0
         error = None
-        try:
-            if snaps:
-                with self.phases("output"):
-                    snaps.write(0, 0, 0.0, self.parts)
+
+        def write_outputs(names):
+            nonlocal max_elev, snap_index
             with self.phases("output"):
-                e = self.elevation.measure(comm, self.parts)
-                max_elev = np.maximum(max_elev, e)
-                elev.add(0.0, *e)
-                if probes:
-                    probes.add(0.0, *self.gauges.measure(comm, self.parts))
-            while step < n_steps:
-                self.parts, stats = self.scheme.step(self.parts, t)
+                if "elevation" in names:
+                    e = self.elevation.measure(comm, self.parts)
+                    max_elev = np.maximum(max_elev, e)
+                    elev.add(t, *e)
+                if probes and "probes" in names:
+                    probes.add(t, *self.gauges.measure(comm, self.parts))
+                if snaps and "snapshot" in names:
+                    snaps.write(snap_index, step, t, self.parts)
+                    snap_index += 1
+
+        try:
+            write_outputs(("elevation", "probes", "snapshot"))
+            while t < t_end * (1 - 1e-12):
+                if tc.adaptive:
+                    dt_limit, limit = stable_dt(tc.cfl, h, speed, self.body_force_magnitude(t), nu)
+                    dt, lands, t_next = clock.fit(t, dt_limit)
+                else:
+                    dt = tc.dt
+                self.parts, stats = self.scheme.step(self.parts, t, dt)
                 step += 1
-                t = step * dt
+                t = (t_next if lands else t + dt) if tc.adaptive else step * tc.dt
+                dts.append(dt)
                 its_all.append(stats.iterations)
                 speed, escaped = self._check(stats.max_speed)
                 if not math.isfinite(speed) or escaped:
@@ -148,24 +170,19 @@ class Simulation:
                     raise BlowUpError(f"max speed {speed:.3g} m/s exceeds {self.speed_limit:.3g} m/s "
                                       f"(20 sqrt(g H)) at step {step} (t = {t:.4f} s): the run has blown up")
                 max_speed = max(max_speed, speed)
-                if not cfl_warned and speed > 0 and dt > case.physics.cfl * h / speed:
+                if not tc.adaptive and not cfl_warned and speed > 0 and dt > tc.cfl * h / speed:
                     log.warning("CFL: dt = %.3g s exceeds %.2f h/|u|max = %.3g s at t = %.3f s",
-                                dt, case.physics.cfl, case.physics.cfl * h / speed, t)
+                                dt, tc.cfl, tc.cfl * h / speed, t)
                     cfl_warned = True
-                with self.phases("output"):
-                    if step % elev_every == 0:
-                        e = self.elevation.measure(comm, self.parts)
-                        max_elev = np.maximum(max_elev, e)
-                        elev.add(t, *e)
-                    if probes and step % probe_every == 0:
-                        probes.add(t, *self.gauges.measure(comm, self.parts))
-                    if snaps and step % out_every == 0:
-                        snaps.write(step // out_every, step, t, self.parts)
+                names = clock.due(t, 1e-9 * dt)
+                if names:
+                    write_outputs(names)
                 now = time.perf_counter()
                 if not self.quiet and now >= next_progress:
-                    rate = (now - t_loop) / step
-                    log.info("t = %7.3f s  step %6d/%d  PPE its %3d  %.2f ms/step  ETA %5.0f s",
-                             t, step, n_steps, stats.iterations, 1e3 * rate, rate * (n_steps - step))
+                    rate = (now - t_loop) / t
+                    log.info("t = %7.3f s  step %6d  dt %.3g s (%s)  PPE its %3d  %.2f ms/step  ETA %5.0f s",
+                             t, step, dt, limit, stats.iterations, 1e3 * (now - t_loop) / step,
+                             rate * (t_end - t))
                     next_progress = now + case.output.progress_interval
         except COLLECTIVE_ERRORS as exc:
             # raised on every rank together: the summary can still be written collectively.
@@ -180,10 +197,12 @@ class Simulation:
         base = comm.allreduce(self.rss_start, op=MPI.SUM)
         n_all = max(self.n_fluid + self.n_wall, 1)
         its = np.array(its_all) if its_all else np.zeros(1)
+        dts = np.array(dts) if dts else np.zeros(1)
         summary.update({
             "steps": step, "t_final": t, "status": "ok" if error is None else f"failed: {error}",
             "wall_seconds": wall, "total_seconds": time.perf_counter() - self.t_created,
             "seconds_per_step": wall / max(step, 1),
+            "dt_min": float(dts.min()), "dt_mean": float(dts.mean()), "dt_max": float(dts.max()),
             "ppe_iterations_mean": float(its.mean()), "ppe_iterations_max": int(its.max()),
             "max_speed": max_speed, "n_fluid_final": self._global_fluid(),
             "max_wall_elevation_left": float(max_elev[0]), "max_wall_elevation_right": float(max_elev[1]),
