@@ -15,8 +15,8 @@ short runs, for CI):
 * ``dam_break``: ``cases/dam_break_2d.yaml`` (a = 0.1 m, height 2a); error = RMS of
   Z_sim - Z_exp (Z = x_front / a) over the Martin & Moyce (1952) points,
   ``bench/data/dambreak2d_martin_moyce1952_front.csv`` (a copy of the project's
-  ``shared/data`` file), no time shift; the front is
-  the largest x of a fluid particle plus dx/2.  A second error, ``front_rms_gate_shift``,
+  ``shared/data`` file), no time shift; the front is the far edge of the furthest column of
+  water at least 2 dx deep (``sph_petsc.probes.surge_front``), with the adaptive step.  A second error, ``front_rms_gate_shift``,
   delays the simulation by T = 0.175, the gate-removal lag quoted in the data file's header
   from the literature (a fixed, published value: nothing is fitted).
 
@@ -38,6 +38,7 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
+from sph_petsc.probes import surge_front  # noqa: E402
 # a copy of ../shared/data/dambreak2d_martin_moyce1952_front.csv (its header cites the source)
 DATA = os.path.join(ROOT, "bench", "data", "dambreak2d_martin_moyce1952_front.csv")
 # the time shift for the experiment's gate removal that the data file's header quotes (the
@@ -123,7 +124,7 @@ def err_dam_break(out, dx, smoke):
     for d in snapshots(out):
         fluid = d["kind"] == 0
         ts.append(d["time"] * math.sqrt(2 * g / a))
-        zs.append((d["position"][fluid, 0].max() + 0.5 * dx) / a)
+        zs.append(surge_front(d["position"][fluid], dx) / a)
     ts, zs = np.array(ts), np.array(zs)
     m = ref[:, 0] <= ts[-1] + 1e-9
     z_sim = np.interp(ref[m, 0], ts, zs)
@@ -146,7 +147,7 @@ LADDERS = {
                                      "time.output_interval=0", "output.snapshots=false"]),
     "dam_break": dict(
         case="dam_break_2d.yaml", levels=[0.02, 0.01, 0.005, 0.0025], error=err_dam_break, key="front_rms",
-        overrides=lambda dx, smoke: [f"particles.spacing={dx}", f"time.dt={0.05 * dx}",
+        overrides=lambda dx, smoke: [f"particles.spacing={dx}", "time.dt=auto",
                                      f"time.t_end={0.08 if smoke else 0.22}", "time.output_interval=0.005"]),
 }
 

@@ -18,7 +18,7 @@ fluid:
   viscosity: 1.0e-6
   gravity: 9.81
 time:
-  dt: 2.5e-4
+  dt: auto
   t_end: 0.25
   output_interval: 0.01
 solver:

@@ -63,10 +63,9 @@ Walls
 
 import numpy as np
 
-from .operators import FLUID, WALL
+from .operators import FLUID, WALL, Row
 
-DIRICHLET = -1   # row code: a free-surface particle, p' prescribed
-EXCLUDED = -2    # row code: a wall particle outside the system
+UNKNOWN, DIRICHLET, EXCLUDED = int(Row.UNKNOWN), int(Row.DIRICHLET), int(Row.EXCLUDED)
 
 
 def _lattice_distances(dim, dx, h):
@@ -103,6 +102,6 @@ def classify(kind, density, asymmetry, n0, beta, gamma, fluid_neighbours, beta_a
     EXCLUDED; fluid particles failing either surface test are DIRICHLET.
     """
     surface = (kind == FLUID) & ((density < beta * n0) | ((asymmetry > gamma) & (density < beta_asym * n0)))
-    code = np.where(surface, DIRICHLET, 0).astype(np.int64)
+    code = np.where(surface, DIRICHLET, UNKNOWN).astype(np.int64)
     code[(kind == WALL) & (fluid_neighbours == 0)] = EXCLUDED
     return code

@@ -105,7 +105,8 @@ class Physics:
     restitution: float = 0.2          # restitution coefficient of the fluid-fluid collision
     shifting: float = 2.0             # A of the particle shifting D = A h |u| dt (Lind et al. 2012); 0 = off
     shifting_correction: bool = False  # Taylor-correct u and p of shifted particles (Lind et al. 2012, eq. 23)
-    density_relaxation: float = 0.02  # alpha of the density-invariance term in the PPE (Asai et al. 2012); 0 = off
+    projection: Literal["consistent", "increment"] = "consistent"   # PPE form, see sph_petsc.scheme
+    density_relaxation_time: float = 0.05   # tau of the density relaxation in the PPE (Asai et al. 2012) [s]; 0 = off
     density_relaxation_band: float = 0.01  # |1 - n/n0| below this is not relaxed
 
 
@@ -267,8 +268,9 @@ class Case:
             raise ConfigError("physics.restitution", f"{self.physics.restitution} must lie in [0, 1]")
         if not 0 <= self.physics.shifting <= 100:
             raise ConfigError("physics.shifting", f"{self.physics.shifting} must lie in [0, 100]")
-        if not 0 <= self.physics.density_relaxation <= 1:
-            raise ConfigError("physics.density_relaxation", f"{self.physics.density_relaxation} must lie in [0, 1]")
+        if not self.physics.density_relaxation_time >= 0:
+            raise ConfigError("physics.density_relaxation_time",
+                              f"{self.physics.density_relaxation_time} must be >= 0 (0 = off)")
         if not 0 <= self.physics.density_relaxation_band < 1:
             raise ConfigError("physics.density_relaxation_band",
                               f"{self.physics.density_relaxation_band} must lie in [0, 1)")

@@ -10,6 +10,7 @@ rows of :func:`wall_rhs`); see :mod:`sph_petsc.boundary` for the wall treatment.
 Each function states the discrete formula it evaluates.
 """
 
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -17,8 +18,22 @@ from numba import njit
 
 from .kernels import dwdr, w
 
-FLUID = 0
-WALL = 1
+class Kind(IntEnum):
+    """Particle kinds (``Particles.kind``)."""
+    FLUID = 0
+    WALL = 1      # tank walls and structures
+
+
+class Row(IntEnum):
+    """PPE row codes of a particle (:func:`sph_petsc.boundary.classify`); >= 0 is an unknown."""
+    UNKNOWN = 0
+    DIRICHLET = -1   # free surface: p prescribed
+    EXCLUDED = -2    # a wall particle outside the system (no fluid neighbour)
+
+
+# plain ints for the compiled kernels (Numba reads module globals as constants)
+FLUID, WALL = int(Kind.FLUID), int(Kind.WALL)
+EXCLUDED = int(Row.EXCLUDED)
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
@@ -578,9 +593,11 @@ def laplacian(x, f, n_rows, indptr, indices, h, alpha, vol, eta2, pairs=None):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, indptr, indices, fk, vol):
+def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, indptr, indices, fk, vol,
+              grad_ref):
     """The kernel of :func:`ppe_rows` (see there)."""
     dim = x.shape[1]
+    consistent = grad_ref.shape[0] == n_rows
     full = fixed_diag > 0.0
     n_unknown = 0
     for i in range(n_rows):
@@ -620,10 +637,13 @@ def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, 
         m = 1
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            if row[j] == -2 or (kind[i] == WALL and kind[j] == WALL):
+            if row[j] == EXCLUDED or (kind[i] == WALL and kind[j] == WALL):
                 continue
             a = vol * fk[k]
             diag += a
+            if consistent and kind[i] == FLUID:   # - a_ij (x_j - x_i) . grad p_i
+                for d in range(dim):
+                    b -= a * (x[j, d] - x[i, d]) * grad_ref[i, d]
             if row[j] >= 0:
                 cols[base + m] = row[j]
                 vals[base + m] = -a
@@ -636,7 +656,7 @@ def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, 
     return indptr_a, cols, vals, rhs
 
 def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, vol, eta2,
-             own_num=None, fixed_diag=0.0, pairs=None):
+             own_num=None, fixed_diag=0.0, pairs=None, grad_ref=None):
     """Local CSR (global column numbers) of A p' = b, A = -V_i lap, symmetric positive definite.
 
     ``row[j]`` is the global PPE unknown number of local particle j, -1 for a Dirichlet
@@ -652,6 +672,17 @@ def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, al
     dominant, which makes A positive definite on every component that touches the surface.
     The diagonal is stored first in each row.
 
+    ``grad_ref`` (fluid rows, optional): the linear-consistency correction of the pair
+    Laplacian, b_i -= sum_j a_ij (x_j - x_i) . grad_ref_i.  For a linear field
+    sum_j a_ij (p_i - p_j) = -m_i . grad p with the first moment m_i = sum_j a_ij (x_j - x_i),
+    which vanishes only where the support is full and symmetric; at the free surface and
+    next to walls it does not, and the pair Laplacian of a hydrostatic field is not zero
+    there.  With the gradient of the last pressure as grad_ref, A p = b is satisfied by
+    that pressure whenever it is linear: a hydrostatic field is an exact solution (a
+    deferred correction: the implicit part stays the symmetric pair form, so CG applies).
+    Schwaiger (2008, Int. J. Numer. Meth. Eng. 75:647) and Fatehi & Manzari (2011, Comput.
+    Math. Appl. 61:482) derive the corrected Laplacian with the same moment term.
+
     With ``fixed_diag`` > 0 every owned particle gets a row, numbered ``own_num[i]``: a
     Dirichlet or excluded particle the identity row ``fixed_diag * p'_i = fixed_diag *
     dirichlet[i]`` (still symmetric positive definite, and decoupled from the rest).  The
@@ -663,5 +694,7 @@ def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, al
     if own_num is None:
         own_num = row[:n_rows]
     fk = pairs[2] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)[2]
+    if grad_ref is None:
+        grad_ref = np.zeros((0, x.shape[1]))
     return _ppe_rows(x, kind, row, own_num, float(fixed_diag), dirichlet, rhs_source, n_rows, indptr, indices,
-                     fk, vol)
+                     fk, vol, grad_ref)

@@ -185,3 +185,26 @@ class WallElevation(Gauges):
         dx, length = case.particles.spacing, case.tank.size[0]
         xl, xr = case.probes.wall_gauges or (0.5 * dx, length - 0.5 * dx)
         super().__init__(case, gauges=[Gauge(xl, name="left"), Gauge(xr, name="right")], pressure=[])
+
+
+def surge_front(x, dx, min_depth=2):
+    """The front of a surge along the floor: the downstream edge of the furthest column of
+    water at least ``min_depth`` spacings deep.
+
+    ``x``: fluid positions (2D or 3D), z last.  The floor is cut into columns of width dx
+    along x (and dx along y in 3D); a column's depth is its particle count times dx (each
+    particle stands for dx^D of water, so count x dx^D / dx^(D-1)).  The front is the
+    largest x of a column with depth >= ``min_depth`` dx, plus dx (its far edge).  Unlike
+    the largest particle x it cannot be moved by a single spray particle, which is how
+    experiments and other codes read a surge front (Martin & Moyce 1952 took the foot of the
+    visible front; see docs/ and ../shared/research/isph_practice.md).
+    """
+    x = np.asarray(x)
+    if len(x) == 0:
+        return float("nan")
+    cells = np.floor(x[:, :-1] / dx).astype(np.int64)   # (ix) in 2D, (ix, iy) in 3D
+    cols, count = np.unique(cells, axis=0, return_counts=True)
+    deep = cols[count >= min_depth]
+    if len(deep) == 0:
+        return float("nan")
+    return float((deep[:, 0].max() + 1) * dx)

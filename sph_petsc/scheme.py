@@ -1,46 +1,50 @@
-"""The SMAC-SPH time step (Sakai et al. 2004; seed paper section 2.2).
+"""The SMAC-SPH time step (Sakai et al. 2004; seed paper section 2.2), as named stages.
 
     predictor  (11)  u* = u_n + dt (-grad p_n / rho + nu lap u_n + f(t_n))
-    PPE        (14)  lap p' = (rho / dt) div u*        p' = -p_n on the free surface
+    PPE        (14)  lap p' = (rho / dt) div u*,     p_{n+1} = p_n + p'
     corrector  (12)  u_{n+1} = u* - (dt / rho) grad p'
-               (13)  p_{n+1} = p_n + p'
     move             x_{n+1} = x_n + dt u_{n+1}          (symplectic Euler)
 
-The same (kernel-corrected, see operators.pressure_acceleration) gradient is used for p_n
-and p', so by linearity u_{n+1} = u_n + dt(-grad p_{n+1}/rho + nu lap u_n + f) exactly:
-the SMAC identity (10).  Optional, per case: particle shifting after the move (Lind et
-al. 2012), the density-relaxation term in the PPE source (Asai et al. 2012), and the
-wall-contact guard before the move, which also removes any part of the shifting
-displacement toward a wall particle within the guard radius (shifting is not a
-velocity, so the guard on u_{n+1} alone let it push particles toward a wall; without it
-the bare tank forced at its own period stopped at t = 18.1 s with a fluid particle past
-the wall face, with it the same run completes 20 s; being chaotic, the two runs do not
-prove that this particle was shifted, only that the guard closes that path).
+``SMACScheme.step`` runs, in order: exchange (migration, halo), relations (neighbours and
+the geometric sums), free surface, predictor, PPE source, solve, corrector, guards, shift,
+move (``STAGES``).
 
-Density relaxation (default alpha = 0.02, band 0.01): the divergence-free projection alone
-lets the kernel sum drift; in the violent 20 s sloshing runs the water expanded by 8 % (the
-interior n_i fell to 0.93 n0) and p = 0 bubbles appeared inside it.  Asai's term adds
--alpha rho/dt^2 (1 - n_i/n0) to the source, only (a) where the kernel support is full (no
-free-surface particle within it: near the surface n_i < n0 is truncation, and relaxing it
-gave a 4 % hydrostatic error) and (b) for the part of |1 - n_i/n0| beyond the band (the
-per-cent changes of n_i in a distorted lattice are not compression; relaxing them made the
-standing wave 2.2 % slow and noisy).  Measured (README, "density relaxation"): box case at
-8 s, interior n/n0 0.98 and pressure noise 280 Pa (off: 0.93 and 1.1 kPa); bare-tank free
-decay 1.1135 s (off: 1.1174 s; theory 1.1133 s).
+Projection (``physics.projection``)
+    ``consistent`` (default).  In SPH the PPE's pair Laplacian L (Cummins & Rudman 1999,
+    the seed's eq. 15) is not the divergence D of the corrected gradient G that applies the
+    pressure.  In the increment form as printed, p_{n+1} = p_n + L^-1 [(rho/dt) D u*]
+    = (I - L^-1 D G) p_n + ..., the mismatch I - L^-1 D G acts on p_n *every step*: a
+    per-step map with a fixed gain, independent of dt, on the particle-scale modes that L
+    sees and D G does not.  Per unit time it grows as 1/dt, which is why the particle
+    noise of the increment form grew when dt shrank (docs/dt-convergence.md).  The
+    consistent form takes the increment with the PPE's own operator: with the pressure
+    part of u* left out of the source,
 
-Shifting coefficient (default A = 2, Lind et al.'s range is 1-6): shifting is a
-regularisation, not physics, so the default is the smallest A at which the results stop
-depending on it.  Measured on 20 s forced runs (README, "Choosing the shifting
-coefficient"): the box-baffle wall rise in 10-20 s is 5.3/5.1 cm at A = 6, 6.7/6.4 at 4,
-8.7/9.5 at 2 and 8.8/8.5 at 1, i.e. A = 6 added numerical damping that the study had read
-as suppression by the box; the velocity noise (bench/particle_quality.py) falls from 0.098
-to 0.05 m/s between A = 6 and A <= 2, where it levels off, and the bare tank (15.3/15.4 cm
-against 15.7/14.7 cm) and the free-decay period (1.1188 s against 1.1182 s) barely move.
-All three configurations complete 20 s at A = 2 and at A = 1.  The Taylor correction of the
-shifted particles' u and p (``physics.shifting_correction``, Lind et al. 2012, eq. 23) is
-off: on the box case at A = 6 it raised the velocity noise from 0.098 to 0.127 m/s and the
-pressure noise from 444 to 616 Pa, and at A = 2 from 0.051 to 0.060 m/s (a likely reason,
-not tested: the gradient of a noisy field feeds the noise back).
+        L p_{n+1} = (rho / dt) D (u_n + dt (nu lap u_n + f)) - m_i . G p_n,
+
+    so that p_n enters only through the linear-consistency term of ``ppe_rows`` (the first
+    moment m_i of the pair weights, zero where the support is full), and the corrector is
+    u_{n+1} = u* - (dt/rho) G (p_{n+1} - p_n), i.e. u_n + dt(nu lap u + f) - (dt/rho) G p_{n+1}.
+    This is the non-incremental projection of Cummins & Rudman (1999) and of the ISPH
+    codes of Lind et al. (2012) and Chow et al. (2018), made exactly well balanced by two
+    terms: the moment correction (L of a linear field is not zero where the support is
+    truncated), and the wall particles' u* = dt f in the divergence (the wall rows already
+    carry the Neumann condition dp/dn = rho f . n; a wall at u* = 0 beside fluid at dt f
+    would impose it a second time through the source).  Still water then stays at rest to
+    round-off.  ``increment`` is the seed's form as printed, kept for comparison.
+
+Density relaxation (``physics.density_relaxation_time`` tau; 0 = off)
+    The projection keeps div u = 0 but lets the kernel sum drift.  Asai et al. (2012) add
+    -(rho / dt^2) alpha (1 - n_i / n_0) to the source; with alpha = dt / tau it relaxes the
+    density error at the rate 1 / tau whatever the step (a fixed alpha relaxes 1/dt times
+    faster at a smaller step).  Only where the support is full (no free-surface neighbour:
+    there n_i < n_0 is kernel truncation) and only beyond a dead band
+    (``density_relaxation_band``: the per-cent changes of n_i of a distorted lattice are
+    not compression).
+
+Shifting (``physics.shifting`` A; Lind et al. 2012): dr = -A h |u| dt grad C, a
+displacement proportional to dt (Skillen et al. 2013's form).  The guards (fluid-fluid
+collision, wall contact) are in :mod:`sph_petsc.operators`.
 
 The flow is computed in the frame of the tank: a harmonic tank motion x_T = A sin(wt)
 enters as the body force f = (A w^2 sin(wt), -g) (DESIGN.md), and walls are at rest.
@@ -55,12 +59,31 @@ from . import boundary, operators as op
 from .kernels import SUPPORT, normalisation, w
 from .neighbors import NeighbourSearch
 
+STAGES = ("exchange", "relations", "free_surface", "predictor", "ppe_source", "solve", "corrector",
+          "guards", "shift", "move")
+
 
 @dataclass
 class StepStats:
     iterations: int
     n_surface: int
     max_speed: float
+
+
+@dataclass
+class Neighbourhood:
+    """The relations of one step: positions and kinds (owned rows first, then ghosts), the
+    neighbour CSR, and the position-only sums of :func:`sph_petsc.operators.geometry`."""
+    x: np.ndarray
+    kind: np.ndarray
+    n: int
+    indptr: np.ndarray
+    indices: np.ndarray
+    geo: object
+
+    @property
+    def fluid(self):
+        return self.kind[:self.n] == op.FLUID
 
 
 class SMACScheme:
@@ -70,7 +93,7 @@ class SMACScheme:
         self.ppe = ppe
         self.phases = phases
         self.comm = decomposition.comm
-        pc = case.particles
+        pc, phys = case.particles, case.physics
         self.dim = case.dim
         self.dx = pc.spacing
         self.h = pc.h
@@ -79,18 +102,9 @@ class SMACScheme:
         self.vol = self.dx ** self.dim
         self.eta2 = 0.01 * self.h ** 2
         self.rho = case.fluid.density
-        self.nu = case.fluid.viscosity if case.physics.viscosity else 0.0
+        self.nu = case.fluid.viscosity if phys.viscosity else 0.0
+        self.consistent = phys.projection == "consistent"
         self.n0 = boundary.full_lattice_density(self.dim, self.dx, self.h, self.alpha)
-        self.beta = case.physics.free_surface_threshold
-        self.relax = case.physics.density_relaxation
-        self.relax_band = case.physics.density_relaxation_band
-        self.gamma = case.physics.free_surface_asymmetry
-        self.beta_asym = case.physics.free_surface_asymmetry_density
-        self.r_contact = case.physics.wall_contact * self.dx
-        self.r_fluid = case.physics.fluid_contact * self.dx
-        self.restitution = case.physics.restitution
-        self.shift = case.physics.shifting
-        self.shift_correct = case.physics.shifting_correction
         self.w_dx = w(self.dx, self.h, self.alpha)
         self.neighbours = NeighbourSearch(self.support)
         # with a reused preconditioner the PPE keeps one row per owned particle, so that its
@@ -108,136 +122,231 @@ class SMACScheme:
             f["xy".index(m.axis)] += m.amplitude * omega ** 2 * np.sin(omega * t)
         return f
 
-    def step(self, parts, t, dt):
-        """Advance ``parts`` (owned particles) from t to t + dt; return (parts, StepStats)."""
-        ph, decomp, rho = self.phases, self.decomp, self.rho
-        h, alpha, vol, eta2 = self.h, self.alpha, self.vol, self.eta2
-        with ph("halo"):
-            parts = decomp.migrate(parts)
-            parts = decomp.maybe_rebalance(parts, self.dx / 4)
-            decomp.exchange_halo(parts)
+    # -- stages ----------------------------------------------------------------------
+    def exchange(self, parts):
+        with self.phases("halo"):
+            parts = self.decomp.migrate(parts)
+            parts = self.decomp.maybe_rebalance(parts, self.dx / 4)
+            self.decomp.exchange_halo(parts)
+        return parts
+
+    def relations(self, parts):
         n = parts.n_owned
-        x, kind = parts.x, parts.kind
-        with ph("neighbours"):
-            indptr, indices = self.neighbours(x, n, parts.pid)
-        with ph("operators"):
-            own_kind = kind[:n]
-            fluid = own_kind == op.FLUID
-            geo = op.geometry(x, kind, n, indptr, indices, h, alpha, vol, eta2, self.w_dx)   # once per step
-            pairs, density, grad_c, lmat = geo.pairs, geo.density, geo.grad_c, geo.lmat
-            code = boundary.classify(own_kind, density, geo.asymmetry, self.n0, self.beta, self.gamma,
-                                     geo.fluid_neighbours, self.beta_asym)
-            surface = code == boundary.DIRICHLET
-            acc = op.pressure_acceleration(x, parts.p, kind, lmat, n, indptr, indices, h, alpha, vol, rho, pairs)
-            if self.nu > 0:
-                acc += op.viscous_acceleration(x, parts.u, kind, n, indptr, indices, h, alpha, vol, self.nu, eta2,
-                                               pairs)
-            acc[fluid] += self.body_force(t)
-            u_star = parts.u.copy()
-            u_star[:n][fluid] += dt * acc[fluid]
-            unknown = code == 0
-            if self.full_layout:   # one PPE row per owned particle (identity rows for prescribed ones)
-                offset = self.comm.exscan(n) or 0
-                own_num = offset + np.arange(n, dtype=np.int64)
-            else:                  # unknowns only
-                n_unknown = int(unknown.sum())
-                offset = self.comm.exscan(n_unknown) or 0
-                own_num = np.full(n, -1, dtype=np.int64)
-                own_num[unknown] = offset + np.arange(n_unknown)
-            row = np.empty(parts.n_total, dtype=np.float64)
-            row[:n] = code
-            row[:n][unknown] = own_num[unknown]
-        with ph("halo"):
-            decomp.update_ghosts(u_star, row)
-        with ph("operators"):
+        with self.phases("neighbours"):
+            indptr, indices = self.neighbours(parts.x, n, parts.pid)
+        with self.phases("operators"):
+            geo = op.geometry(parts.x, parts.kind, n, indptr, indices, self.h, self.alpha, self.vol, self.eta2,
+                              self.w_dx)
+        return Neighbourhood(parts.x, parts.kind, n, indptr, indices, geo)
+
+    def free_surface(self, nb):
+        """Row code per owned particle (boundary.classify): UNKNOWN, DIRICHLET or EXCLUDED."""
+        phys = self.case.physics
+        g = nb.geo
+        return boundary.classify(nb.kind[:nb.n], g.density, g.asymmetry, self.n0, phys.free_surface_threshold,
+                                 phys.free_surface_asymmetry, g.fluid_neighbours, phys.free_surface_asymmetry_density)
+
+    def _grad_p(self, nb, p):
+        """-(1/rho) G p on the owned fluid rows (operators.pressure_acceleration)."""
+        return op.pressure_acceleration(nb.x, p, nb.kind, nb.geo.lmat, nb.n, nb.indptr, nb.indices, self.h,
+                                        self.alpha, self.vol, self.rho, nb.geo.pairs)
+
+    def predictor(self, parts, nb, t, dt):
+        """u* (owned and ghost rows; ghosts are refreshed in ``ppe_source``)."""
+        fluid, n = nb.fluid, nb.n
+        acc = np.zeros((n, self.dim)) if self.consistent else self._grad_p(nb, parts.p)
+        if self.nu > 0:
+            acc += op.viscous_acceleration(nb.x, parts.u, nb.kind, n, nb.indptr, nb.indices, self.h, self.alpha,
+                                           self.vol, self.nu, self.eta2, nb.geo.pairs)
+        f = self.body_force(t)
+        acc[fluid] += f
+        u_star = parts.u.copy()
+        u_star[:n][fluid] += dt * acc[fluid]
+        if self.consistent:   # walls carry the body force in the source (module docstring)
+            u_star[:n][~fluid] += dt * f
+        return u_star
+
+    def _numbering(self, code):
+        """Global PPE numbers of the owned rows and the row code of every local particle."""
+        n = len(code)
+        unknown = code == boundary.UNKNOWN
+        if self.full_layout:   # one PPE row per owned particle (identity rows for prescribed ones)
+            offset = self.comm.exscan(n) or 0
+            own_num = offset + np.arange(n, dtype=np.int64)
+        else:                  # unknowns only
+            n_unknown = int(unknown.sum())
+            offset = self.comm.exscan(n_unknown) or 0
+            own_num = np.full(n, -1, dtype=np.int64)
+            own_num[unknown] = offset + np.arange(n_unknown)
+        return unknown, own_num
+
+    def ppe_source(self, parts, nb, code, u_star, t, dt):
+        """The PPE rows' data: (row, own_num, unknown, dirichlet, source, grad_ref)."""
+        n, fluid, rho = nb.n, nb.fluid, self.rho
+        unknown, own_num = self._numbering(code)
+        row = np.empty(parts.n_total, dtype=np.float64)
+        row[:n] = code
+        row[:n][unknown] = own_num[unknown]
+        with self.phases("halo"):
+            self.decomp.update_ghosts(u_star, row)
+        with self.phases("operators"):
             row = row.astype(np.int64)
-            source = -(rho / dt) * op.divergence(x, u_star, lmat, n, indptr, indices, h, alpha, vol, pairs)
-            if self.relax > 0:  # Asai et al. (2012): + alpha rho/dt^2 (n0 - n_i)/n0 in lap p'
-                # only where the support is full: near the free surface n_i < n0 is kernel
-                # truncation, not compression, and relaxing it pulls the surface layer down
-                # and only beyond a dead band: the lattice distortion of an ordinary flow
-                # changes n_i by about a per cent, and relaxing that stiffens the water
-                full = fluid & ~op.touches(n, indptr, indices, row == boundary.DIRICHLET)
-                dev = 1.0 - density[full] / self.n0
-                dev = np.sign(dev) * np.maximum(np.abs(dev) - self.relax_band, 0.0)
-                source[full] -= self.relax * rho / dt ** 2 * dev
+            args = (nb.n, nb.indptr, nb.indices, self.h, self.alpha, self.vol)
+            source = -(rho / dt) * op.divergence(nb.x, u_star, nb.geo.lmat, *args, nb.geo.pairs)
+            tau = self.case.physics.density_relaxation_time
+            if tau > 0:   # only where the support is full, and beyond the dead band (docstring)
+                full = fluid & ~op.touches(n, nb.indptr, nb.indices, row == boundary.DIRICHLET)
+                dev = 1.0 - nb.geo.density[full] / self.n0
+                band = self.case.physics.density_relaxation_band
+                dev = np.sign(dev) * np.maximum(np.abs(dev) - band, 0.0)
+                source[full] -= rho / (dt * tau) * dev      # alpha = dt / tau
+            p_ref = np.zeros_like(parts.p) if self.consistent else parts.p
             walls = ~fluid
-            source[walls] = op.wall_rhs(x, parts.p, kind, n, indptr, indices, h, alpha, vol, eta2, rho,
-                                        self.body_force(t + dt), pairs)[walls]
-            dirichlet = -parts.p
-        with ph("ppe_assembly"):
-            a_ptr, a_cols, a_vals, rhs = op.ppe_rows(x, kind, row, dirichlet, source, n, indptr, indices,
-                                                     h, alpha, vol, eta2, own_num, self.fixed_diag, pairs)
+            source[walls] = op.wall_rhs(nb.x, p_ref, nb.kind, *args, self.eta2, rho, self.body_force(t + dt),
+                                        nb.geo.pairs)[walls]
+            grad_ref = -rho * self._grad_p(nb, parts.p) if self.consistent else None
+        return row, own_num, unknown, -p_ref, source, grad_ref
+
+    def solve(self, parts, nb, rows):
+        """p' = p_{n+1} - p_n on owned and ghost rows, and the iteration count."""
+        row, own_num, unknown, dirichlet, source, grad_ref = rows
+        n = nb.n
+        with self.phases("ppe_assembly"):
+            a_ptr, a_cols, a_vals, rhs = op.ppe_rows(nb.x, nb.kind, row, dirichlet, source, n, nb.indptr,
+                                                     nb.indices, self.h, self.alpha, self.vol, self.eta2, own_num,
+                                                     self.fixed_diag, nb.geo.pairs, grad_ref)
             self.ppe.assemble(a_ptr, a_cols, a_vals)
             del a_ptr, a_cols, a_vals   # PETSc holds its own copy: free these before the solve
-            pairs = (None, pairs[1], None)   # only the gradient kernel is used after the solve
-        with ph("ppe_solve"):
+        with self.phases("ppe_solve"):
             sol, its = self.ppe.solve(rhs)
-        with ph("operators"):
-            p_prime = np.zeros(parts.n_total)
-            own = p_prime[:n]
-            if self.full_layout:
-                own[:] = sol
-            else:
-                own[unknown] = sol
-            own[~unknown] = -parts.p[:n][~unknown]   # p_{n+1} = 0 on the surface and outside the system
-        with ph("halo"):
-            decomp.update_ghosts(p_prime)
-        with ph("operators"):
-            acc = op.pressure_acceleration(x, p_prime, kind, lmat, n, indptr, indices, h, alpha, vol, rho, pairs)
-            u_new = u_star[:n]
-            u_new[fluid] += dt * acc[fluid]
-        if self.r_fluid > 0:   # u_new is u_star's owned part: refresh the ghosts to u_{n+1}
-            with ph("halo"):
-                decomp.update_ghosts(u_star)
-        with ph("operators"):
-            if self.r_fluid > 0:
-                u_new += op.fluid_contact(x, u_star, kind, n, indptr, indices, self.r_fluid, self.restitution)
-            if self.r_contact > 0:
-                op.wall_contact(x, u_new, kind, n, indptr, indices, self.r_contact)
-            dr = None
-            if self.shift > 0:
-                dr = op.shifting(grad_c, u_new, own_kind, surface, n, h, dt, self.shift)
-                if self.r_contact > 0:   # the wall guard holds for the shift too (README, limitations)
-                    op.wall_contact(x, dr, kind, n, indptr, indices, self.r_contact)
-        if dr is not None and self.shift_correct:
-            with ph("halo"):   # the gradients need u_{n+1} on the ghosts (after the contacts)
-                decomp.update_ghosts(u_star)
-            with ph("operators"):
-                p_next = parts.p + p_prime   # p_{n+1} on owned and ghost particles
-                du, dp = op.shift_correction(x, u_star, p_next, kind, lmat, dr, unknown, n, indptr, indices,
-                                             h, alpha, vol, pairs)
-                u_new += du
-                own += dp
-        with ph("operators"):
+        with self.phases("operators"):
+            p_new = np.zeros(parts.n_total)
+            own = p_new[:n]
+            own[unknown if not self.full_layout else slice(None)] = sol
+            own[~unknown] = 0.0 if self.consistent else -parts.p[:n][~unknown]
+            if self.consistent:   # the solution is p_{n+1}: the increment on every row
+                own -= parts.p[:n]
+        with self.phases("halo"):
+            self.decomp.update_ghosts(p_new)
+        return p_new, its
+
+    def corrector(self, parts, nb, u_star, p_prime, dt):
+        """u_{n+1} = u* - (dt/rho) G p', or - (dt/rho) G p_{n+1} where u* left out G p_n."""
+        with self.phases("operators"):
+            u_new = u_star[:nb.n]
+            p_applied = parts.p + p_prime if self.consistent else p_prime
+            u_new[nb.fluid] += dt * self._grad_p(nb, p_applied)[nb.fluid]
+            u_new[~nb.fluid] = 0.0   # walls at rest
+        return u_new
+
+    def guards(self, nb, u_star, u_new):
+        """The fluid-fluid collision and the wall-contact guard on u_{n+1} (operators)."""
+        phys, dx = self.case.physics, self.dx
+        if phys.fluid_contact > 0:   # u_new is u_star's owned part: refresh the ghosts to u_{n+1}
+            with self.phases("halo"):
+                self.decomp.update_ghosts(u_star)
+        with self.phases("operators"):
+            if phys.fluid_contact > 0:
+                u_new += op.fluid_contact(nb.x, u_star, nb.kind, nb.n, nb.indptr, nb.indices,
+                                          phys.fluid_contact * dx, phys.restitution)
+            if phys.wall_contact > 0:
+                op.wall_contact(nb.x, u_new, nb.kind, nb.n, nb.indptr, nb.indices, phys.wall_contact * dx)
+
+    def shift(self, nb, code, u_new, dt):
+        phys = self.case.physics
+        if phys.shifting <= 0:
+            return None
+        with self.phases("operators"):
+            surface = code == boundary.DIRICHLET
+            dr = op.shifting(nb.geo.grad_c, u_new, nb.kind[:nb.n], surface, nb.n, self.h, dt, phys.shifting)
+            if phys.wall_contact > 0:   # the wall guard holds for the shift too
+                op.wall_contact(nb.x, dr, nb.kind, nb.n, nb.indptr, nb.indices, phys.wall_contact * self.dx)
+        return dr
+
+    def shift_correction(self, parts, nb, code, u_star, u_new, p_prime, dr):
+        """Taylor correction of u and p of the shifted particles (Lind et al. 2012, eq. 23)."""
+        with self.phases("halo"):   # the gradients need u_{n+1} on the ghosts (after the contacts)
+            self.decomp.update_ghosts(u_star)
+        with self.phases("operators"):
+            p_next = parts.p + p_prime   # p_{n+1} on owned and ghost particles
+            du, dp = op.shift_correction(nb.x, u_star, p_next, nb.kind, nb.geo.lmat, dr, code == boundary.UNKNOWN,
+                                         nb.n, nb.indptr, nb.indices, self.h, self.alpha, self.vol, nb.geo.pairs)
+            u_new += du
+            p_prime[:nb.n] += dp
+
+    def move(self, parts, nb, u_new, p_prime, dr, dt):
+        with self.phases("operators"):
+            n, fluid = nb.n, nb.fluid
             parts.drop_ghosts()
             parts.u = u_new
-            parts.p = parts.p + own
-            parts.x = x[:n].copy()
+            parts.p = parts.p + p_prime[:n]
+            parts.x = nb.x[:n].copy()
             parts.x[fluid] += dt * u_new[fluid]
             if dr is not None:
                 parts.x += dr
-            speed2 = float((u_new[fluid] ** 2).sum(axis=1).max()) if fluid.any() else 0.0
-        return parts, StepStats(its, int((surface & fluid).sum()), np.sqrt(speed2))
+        return parts
+
+    # -- the step ----------------------------------------------------------------------
+    def step(self, parts, t, dt):
+        """Advance ``parts`` (owned particles) from t to t + dt; return (parts, StepStats)."""
+        parts = self.exchange(parts)
+        nb = self.relations(parts)
+        with self.phases("operators"):
+            code = self.free_surface(nb)
+            u_star = self.predictor(parts, nb, t, dt)
+        rows = self.ppe_source(parts, nb, code, u_star, t, dt)
+        p_prime, its = self.solve(parts, nb, rows)
+        u_new = self.corrector(parts, nb, u_star, p_prime, dt)
+        self.guards(nb, u_star, u_new)
+        dr = self.shift(nb, code, u_new, dt)
+        if dr is not None and self.case.physics.shifting_correction:
+            self.shift_correction(parts, nb, code, u_star, u_new, p_prime, dr)
+        fluid = nb.fluid
+        parts = self.move(parts, nb, u_new, p_prime, dr, dt)
+        speed2 = float((u_new[fluid] ** 2).sum(axis=1).max()) if fluid.any() else 0.0
+        n_surface = int(((code == boundary.DIRICHLET) & fluid).sum())
+        return parts, StepStats(its, n_surface, np.sqrt(speed2))
 
     def warmup(self, parts):
-        """Compile (or load from cache) every Numba kernel on a copy of the real data."""
-        n = parts.n_owned
-        indptr, indices = self.neighbours(parts.x, n, parts.pid)
-        args = (n, indptr, indices, self.h, self.alpha)
-        geo = op.geometry(parts.x, parts.kind, *args, self.vol, self.eta2, self.w_dx)
-        grad_c, lmat = geo.grad_c, geo.lmat
-        op.shifting(grad_c, parts.u, parts.kind, np.zeros(n, dtype=np.bool_), n, self.h, 1e-3, 1.0)
-        op.pressure_acceleration(parts.x, parts.p, parts.kind, lmat, *args, self.vol, self.rho)
-        op.viscous_acceleration(parts.x, parts.u, parts.kind, *args, self.vol, 1e-6, self.eta2)
-        op.divergence(parts.x, parts.u, lmat, *args, self.vol)
-        op.wall_rhs(parts.x, parts.p, parts.kind, *args, self.vol, self.eta2, self.rho, np.zeros(self.dim))
-        op.wall_contact(parts.x, parts.u.copy(), parts.kind, n, indptr, indices, 0.0)
-        op.fluid_contact(parts.x, parts.u, parts.kind, n, indptr, indices, 0.0, 0.2)
-        op.touches(n, indptr, indices, np.zeros(parts.n_total, dtype=np.bool_))
-        op.shift_correction(parts.x, parts.u, parts.p, parts.kind, lmat, np.zeros((n, self.dim)),
-                            np.ones(n, dtype=np.bool_), *args, self.vol)
-        row = np.full(parts.n_total, -2, dtype=np.int64)
-        op.ppe_rows(parts.x, parts.kind, row, parts.p, np.zeros(n), *args, self.vol, self.eta2,
-                    np.arange(n, dtype=np.int64), 1.0)
+        """Compile (or load from cache) every Numba kernel: one step of every stage on a copy
+        of the real data, with the PETSc solve replaced by a zero solution."""
+        from copy import deepcopy
+
+        saved = (self.ppe, self.phases, self.decomp)
+
+        class _NoSolve:
+            def assemble(self, *a):
+                self.n = len(a[0]) - 1
+
+            def solve(self, rhs):
+                return np.zeros(len(rhs)), 0
+
+        class _NoHalo:   # the copy has no ghosts
+            comm = self.comm
+
+            def update_ghosts(self, *fields):
+                pass
+
+        class _NoPhases:
+            def __call__(self, name):
+                import contextlib
+                return contextlib.nullcontext()
+
+        try:
+            self.ppe, self.phases, self.decomp = _NoSolve(), _NoPhases(), _NoHalo()
+            copy = deepcopy(parts)
+            nb = self.relations(copy)
+            code = self.free_surface(nb)
+            u_star = self.predictor(copy, nb, 0.0, 1e-3)
+            rows = self.ppe_source(copy, nb, code, u_star, 0.0, 1e-3)
+            p_prime, _ = self.solve(copy, nb, rows)
+            u_new = self.corrector(copy, nb, u_star, p_prime, 1e-3)
+            op.fluid_contact(nb.x, u_star, nb.kind, nb.n, nb.indptr, nb.indices, 0.0, 0.2)
+            op.wall_contact(nb.x, u_new.copy(), nb.kind, nb.n, nb.indptr, nb.indices, 0.0)
+            dr = op.shifting(nb.geo.grad_c, u_new, nb.kind[:nb.n], code == boundary.DIRICHLET, nb.n, self.h, 1e-3, 1.0)
+            op.touches(nb.n, nb.indptr, nb.indices, np.zeros(copy.n_total, dtype=np.bool_))
+            op.shift_correction(nb.x, u_star, copy.p, nb.kind, nb.geo.lmat, dr, code == boundary.UNKNOWN, nb.n,
+                                nb.indptr, nb.indices, self.h, self.alpha, self.vol, nb.geo.pairs)
+        finally:
+            self.ppe, self.phases, self.decomp = saved
         self.comm.Barrier()
