@@ -105,3 +105,51 @@ def classify(kind, density, asymmetry, n0, beta, gamma, fluid_neighbours, beta_a
     code = np.where(surface, DIRICHLET, UNKNOWN).astype(np.int64)
     code[(kind == WALL) & (fluid_neighbours == 0)] = EXCLUDED
     return code
+
+
+def keep_out_of_solids(case, x, u, fluid, gap):
+    """Project fluid particles that a step has carried into a solid back to its face.
+
+    The solids are the tank walls (floor, end and side walls, up to the rim; the tank is
+    open at the top) and the box structures.  A fluid particle found inside one, or closer
+    than ``gap`` to its face, is put at ``gap`` from the nearest face and its velocity
+    component into the solid is removed (an inelastic contact).  It is a constraint on the
+    positions, so its effect does not depend on dt; it acts only where the pressure and the
+    contact guard failed to stop a particle within one step (in practice in the corner
+    jets of violent impacts), and ``summary.json`` counts how often (``solid_contacts``).
+    Plates and polylines are not projected (their thickness is >= 2 dx, and the contact
+    guard is all that keeps fluid out of them).  Modifies ``x`` and ``u`` in place on the
+    rows where ``fluid``; returns the number of particles moved.
+    """
+    size = case.tank.size
+    dim = len(size)
+    hits = np.zeros(len(x), dtype=bool)
+    below_rim = x[:, -1] < size[-1]
+    for d in range(dim):   # the walls (the top is open: only the floor along z)
+        lo = fluid & (x[:, d] < gap) & (below_rim | (d == dim - 1))
+        x[lo, d] = gap
+        u[lo, d] = np.maximum(u[lo, d], 0.0)
+        hits |= lo
+        if d < dim - 1:
+            hi = fluid & below_rim & (x[:, d] > size[d] - gap)
+            x[hi, d] = size[d] - gap
+            u[hi, d] = np.minimum(u[hi, d], 0.0)
+            hits |= hi
+    for st in case.structures:
+        if st.type != "box":
+            continue
+        lo = np.asarray(st.lo) - gap
+        hi = np.asarray(st.hi) + gap
+        inside = np.nonzero(fluid & np.all((x > lo) & (x < hi), axis=1))[0]
+        for i in inside:   # to the nearest face
+            depth = np.concatenate([x[i] - lo, hi - x[i]])
+            k = int(np.argmin(depth))
+            d = k % dim
+            if k < dim:
+                x[i, d] = lo[d]
+                u[i, d] = min(u[i, d], 0.0)
+            else:
+                x[i, d] = hi[d]
+                u[i, d] = max(u[i, d], 0.0)
+            hits[i] = True
+    return int(hits.sum())

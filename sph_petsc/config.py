@@ -101,6 +101,7 @@ class Physics:
     free_surface_asymmetry: float = 0.2   # ... or if h |sum V grad W| > this
     free_surface_asymmetry_density: float = 0.97   # ... and the kernel sum is below this * full-lattice value
     wall_contact: float = 0.9         # contact guard radius / dx (0 = off), see operators.wall_contact
+    solid_gap: float = 0.25           # fluid kept this far (/ dx) from solid faces after the move (0 = off), boundary.keep_out_of_solids
     fluid_contact: float = 0.8        # fluid-fluid collision radius / dx (0 = off), see operators.fluid_contact
     restitution: float = 0.2          # restitution coefficient of the fluid-fluid collision
     shifting: float = 2.0             # A of the particle shifting D = A h |u| dt (Lind et al. 2012); 0 = off
@@ -262,6 +263,8 @@ class Case:
             raise ConfigError("physics.free_surface_asymmetry", f"{self.physics.free_surface_asymmetry} must be > 0")
         if not 0 <= self.physics.wall_contact < 1:
             raise ConfigError("physics.wall_contact", f"{self.physics.wall_contact} must lie in [0, 1)")
+        if not 0 <= self.physics.solid_gap <= 0.5:
+            raise ConfigError("physics.solid_gap", f"{self.physics.solid_gap} must lie in [0, 0.5]")
         if not 0 <= self.physics.fluid_contact < 1:
             raise ConfigError("physics.fluid_contact", f"{self.physics.fluid_contact} must lie in [0, 1)")
         if not 0 <= self.physics.restitution <= 1:

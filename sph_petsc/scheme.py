@@ -107,6 +107,7 @@ class SMACScheme:
         self.n0 = boundary.full_lattice_density(self.dim, self.dx, self.h, self.alpha)
         self.w_dx = w(self.dx, self.h, self.alpha)
         self.neighbours = NeighbourSearch(self.support)
+        self.solid_contacts = 0
         # with a reused preconditioner the PPE keeps one row per owned particle, so that its
         # size changes only when particles migrate (see operators.ppe_rows)
         self.full_layout = case.solver.pc_reuse > 0
@@ -284,6 +285,9 @@ class SMACScheme:
             parts.x[fluid] += dt * u_new[fluid]
             if dr is not None:
                 parts.x += dr
+            if self.case.physics.solid_gap > 0:
+                self.solid_contacts += boundary.keep_out_of_solids(self.case, parts.x, parts.u, fluid,
+                                                                   self.case.physics.solid_gap * self.dx)
         return parts
 
     # -- the step ----------------------------------------------------------------------

@@ -87,16 +87,37 @@ class Simulation:
         self.box_lo = np.zeros(case.dim)
         self.box_hi = size.copy()
         self.box_hi[-1] = 10 * size[-1]
+        self.n_spilled = 0
         self.speed_limit = 20.0 * math.sqrt(max(case.fluid.gravity, 1e-12) * size[-1])
 
     def _check(self, local_speed):
         """Global max speed and whether any fluid particle is outside the tank (collective)."""
         n = self.parts.n_owned
         x = self.parts.x[:n][self.parts.kind[:n] == FLUID]
-        out = bool(np.any(~np.isfinite(x)) or np.any(x < self.box_lo) or np.any(x > self.box_hi))
+        bad = np.any(~np.isfinite(x), axis=1) | np.any(x < self.box_lo, axis=1) | np.any(x > self.box_hi, axis=1)
+        out = bool(bad.any())
+        if out:   # name the particle: where it is and how fast it goes (rank-aware log)
+            u = self.parts.u[:n][self.parts.kind[:n] == FLUID]
+            k = int(np.argmax(bad))
+            log.error("fluid particle outside the tank at x = %s, u = %s m/s", np.round(x[k], 4).tolist(),
+                      np.round(u[k], 3).tolist())
         v = np.array([local_speed if math.isfinite(local_speed) else np.inf, float(out)])
         self.comm.Allreduce(MPI.IN_PLACE, v, op=MPI.MAX)
         return v[0], bool(v[1])
+
+    def _spill(self):
+        """Remove the fluid that has left the open tank over its rim (above the rim and
+        outside the tank's footprint): water thrown out of an open tank is physics, and it
+        never comes back into the computational domain.  Returns the global count so far."""
+        n = self.parts.n_owned
+        x = self.parts.x[:n]
+        size = self.box_hi[:-1]
+        over = (self.parts.kind[:n] == FLUID) & (x[:, -1] >= self.case.tank.size[-1]) & \
+            np.any((x[:, :-1] < 0.0) | (x[:, :-1] > size), axis=1)
+        if over.any():
+            self.parts = self.parts.select(np.nonzero(~over)[0])
+        self.n_spilled += self.comm.allreduce(int(over.sum()), op=MPI.SUM)
+        return self.n_spilled
 
     def _global_fluid(self):
         return self.comm.allreduce(int((self.parts.kind[:self.parts.n_owned] == FLUID).sum()), op=MPI.SUM)
@@ -162,8 +183,11 @@ class Simulation:
                 t = (t_next if lands else t + dt) if tc.adaptive else step * tc.dt
                 dts.append(dt)
                 its_all.append(stats.iterations)
+                self._spill()
                 speed, escaped = self._check(stats.max_speed)
                 if not math.isfinite(speed) or escaped:
+                    if snaps:   # the state that failed, for inspection (collective: all ranks are here)
+                        snaps.write(snap_index, step, t, self.parts)
                     raise BlowUpError(f"{'a fluid particle left the tank' if escaped else 'non-finite velocity'} "
                                       f"at step {step} (t = {t:.4f} s, max speed {speed:.3g} m/s)")
                 if speed > self.speed_limit:
@@ -205,6 +229,10 @@ class Simulation:
             "dt_min": float(dts.min()), "dt_mean": float(dts.mean()), "dt_max": float(dts.max()),
             "ppe_iterations_mean": float(its.mean()), "ppe_iterations_max": int(its.max()),
             "max_speed": max_speed, "n_fluid_final": self._global_fluid(),
+            # every fluid particle is accounted for: n_fluid = n_fluid_final + n_spilled
+            "n_spilled": self.n_spilled, "n_wall_final": self.comm.allreduce(
+                int((self.parts.kind[:self.parts.n_owned] != FLUID).sum()), op=MPI.SUM),
+            "solid_contacts": self.comm.allreduce(self.scheme.solid_contacts, op=MPI.SUM),
             "max_wall_elevation_left": float(max_elev[0]), "max_wall_elevation_right": float(max_elev[1]),
             "rebalances": self.decomp.n_rebalance,
             "migrations": self.decomp.n_migrations,
