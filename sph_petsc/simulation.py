@@ -238,6 +238,7 @@ class Simulation:
             "migrations": self.decomp.n_migrations,
             "ppe_setups": self.ppe.setups,
             "ppe_retries": self.ppe.retries,
+            "ppe_wasted_iterations": self.ppe.wasted_iterations,
             "phase_seconds": {k: phases[k] for k in PHASES},
             # summed over ranks; "per particle" counts the growth above the start-up footprint
             "peak_memory_bytes": peak, "startup_memory_bytes": base,

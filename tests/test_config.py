@@ -21,7 +21,8 @@ def base():
 
 
 @pytest.mark.parametrize("name", ["slosh", "hydrostatic", "standing_wave", "hydrostatic_3d",
-                                  "slosh_l_baffle", "slosh_box_baffle"])
+                                  "slosh_l_baffle", "slosh_box_baffle", "dam_break_2d", "dam_break_2d_pysph",
+                                  "dam_break_3d"])
 def test_shipped_cases_load(name):
     case = load_case(os.path.join(CASES, f"{name}.yaml"))
     assert case.name == name
@@ -44,6 +45,11 @@ def test_slosh_case_is_the_seed_case():
     (lambda d: d["tank"].update(size=[0.8]), "tank.size"),
     (lambda d: d["tank"].update(size=[0.805, 0.4]), "tank.size[0]"),
     (lambda d: d["time"].update(dt=0), "time.dt"),
+    (lambda d: d["time"].update(dt="fast"), "time.dt"),
+    (lambda d: d["time"].update(dt="auto", cfl=1.5), "time.cfl"),
+    (lambda d: d.update(physics={"projection": "total"}), "physics.projection"),
+    (lambda d: d.update(physics={"density_relaxation_time": -1.0}), "physics.density_relaxation_time"),
+    (lambda d: d.update(physics={"solid_gap": 0.7}), "physics.solid_gap"),
     (lambda d: d["time"].update(stop=1), "time.stop"),
     (lambda d: d.update(motion={"type": "shake"}), "motion.type"),
     (lambda d: d.update(solver={"rtol": 2}), "solver.rtol"),

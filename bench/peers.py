@@ -1,0 +1,238 @@
+"""Speed against a peer code on the same dam breaks, measured in one run.
+
+    .venv/bin/python bench/peers.py [--scenes 2d 3d] [--t3d 0.6] [--dx2d 0.005] [--out bench/results]
+
+The peer is SPlisHSPlasH's DFSPH (Bender & Koschier 2015, divergence-free SPH, adaptive
+CFL step; ``pip install pysplishsplash==2.19.0``, a single-precision build, 2 OpenMP
+threads).  It is installed, if missing, into a venv outside the repository
+(``$SPH_PEERS_VENV``, default ``~/.cache/sph_petsc/peers-venv``).  Its import needs
+``LD_PRELOAD=/lib/x86_64-linux-gnu/libGLdispatch.so.0`` on this machine, its scene paths
+must be absolute, and it is driven by ``base.setTimeStepCB(cb); base.runSimulation()``.
+
+Scenes, built from our case files so that both codes see the same geometry, spacing
+(particle radius dx/2) and duration:
+
+* ``2d``: ``cases/dam_break_2d.yaml`` (Martin & Moyce, a = 0.1 m), to 0.25 s;
+  front error = RMS of Z - Z_exp against ``bench/data/dambreak2d_martin_moyce1952_front.csv``,
+  with the same front definition for both codes (``sph_petsc.probes.surge_front``: the far
+  edge of the furthest column at least 2 dx deep);
+* ``3d``: ``cases/dam_break_3d.yaml`` (SPHERIC Test 2 at 4 cm, the box obstacle), to
+  ``--t3d`` seconds.
+
+sph_petsc runs on 2 MPI ranks with ``time.dt: auto``; the two codes run one after the
+other, never at once.  The measure is wall time per simulated second of the time loop
+(our ``wall_seconds``: after start-up and JIT warm-up; the peer's ``runSimulation``: after
+its scene set-up and volume maps), and the ratio ours / peer.  Prints a markdown table and
+writes ``OUT/peers.md`` and ``OUT/peers.json``.
+"""
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+from accuracy import DATA, mpi_env, mpirun, write_results  # noqa: E402
+from sph_petsc.config import load_case  # noqa: E402
+from sph_petsc.probes import surge_front  # noqa: E402
+
+PEER = "pysplishsplash==2.19.0"
+VENV = os.environ.get("SPH_PEERS_VENV", os.path.expanduser("~/.cache/sph_petsc/peers-venv"))
+PRELOAD = "/lib/x86_64-linux-gnu/libGLdispatch.so.0"
+
+CUBE = """v -0.5 -0.5 -0.5\nv 0.5 -0.5 -0.5\nv 0.5 0.5 -0.5\nv -0.5 0.5 -0.5
+v -0.5 -0.5 0.5\nv 0.5 -0.5 0.5\nv 0.5 0.5 0.5\nv -0.5 0.5 0.5
+f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 4 8 7\nf 4 7 3\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6
+"""
+
+# runs inside the peer's venv: the scene, a callback that samples the fluid at output times
+DRIVER = r"""
+import json, sys, time
+import numpy as np
+import pysplishsplash as sph
+scene, out, every = sys.argv[1], sys.argv[2], float(sys.argv[3])
+base = sph.Exec.SimulatorBase()
+base.init(useGui=False, sceneFile=scene, outputDir=out + "/peer_out")
+state = {"steps": 0, "next": 0.0, "t": [], "x": []}
+def sample():
+    fm = sph.Simulation.getCurrent().getFluidModel(0)
+    n = fm.numActiveParticles()
+    state["x"].append(np.array([fm.getPosition(i) for i in range(n)]).tolist())
+def cb():
+    state["steps"] += 1
+    t = sph.TimeManager.getCurrent().getTime()
+    if every > 0 and t >= state["next"]:
+        state["t"].append(t)
+        sample()
+        state["next"] += every
+base.setTimeStepCB(cb)
+base.initSimulation()
+t0 = time.perf_counter()
+base.runSimulation()
+wall = time.perf_counter() - t0
+fm = sph.Simulation.getCurrent().getFluidModel(0)
+res = {"wall_seconds": wall, "t_final": sph.TimeManager.getCurrent().getTime(), "steps": state["steps"],
+       "n_fluid": fm.numActiveParticles(), "front_t": state["t"], "samples": state["x"]}
+json.dump(res, open(out + "/peer.json", "w"))
+base.cleanup()
+"""
+
+
+def ensure_peer():
+    """The peer's interpreter, installing it into the venv if missing."""
+    py = os.path.join(VENV, "bin", "python")
+    if os.path.exists(py) and subprocess.run([py, "-c", "import importlib.util as u; "
+                                              "assert u.find_spec('pysplishsplash')"]).returncode == 0:
+        return py
+    print(f"installing {PEER} into {VENV}", file=sys.stderr)
+    # the wheels are for CPython 3.11: the PATH python3 (not Debian's /usr/bin/python3, 3.11 too but without pip)
+    subprocess.run(["python3", "-m", "venv", VENV], check=True)
+    subprocess.run([py, "-m", "pip", "install", "-q", PEER], check=True)
+    return py
+
+
+def peer_scene(case, t_end, path_obj):
+    """A SPlisHSPlasH scene of our case: y is up there, so (x, y, z)_ours -> (x, z, y)_peer."""
+    dim, dx = case.dim, case.particles.spacing
+    size = list(case.tank.size)
+    L, H = size[0], size[-1]
+    W = size[1] if dim == 3 else dx
+    def box(lo, hi, depth=dx):   # ours -> peer: translation (centre) and scale; 2D: the plane z = 0
+        lo3 = [lo[0], lo[-1], lo[1] if dim == 3 else -depth]
+        hi3 = [hi[0], hi[-1], hi[1] if dim == 3 else depth]
+        return [0.5 * (a + b) for a, b in zip(lo3, hi3)], [b - a for a, b in zip(lo3, hi3)]
+    res = lambda s: [max(10, int(math.ceil(v / dx))) for v in s]
+    t_c, t_s = box([0.0] * dim, size, depth=L)   # 2D: no z faces near the plane
+    bodies = [{"geometryFile": path_obj, "translation": t_c, "scale": t_s, "isDynamic": False, "isWall": True,
+               "mapInvert": True, "mapThickness": 0.0, "mapResolution": res(t_s)}]
+    for st in case.structures:
+        if st.type == "box":
+            c, s = box(st.lo, st.hi, depth=L)
+            bodies.append({"geometryFile": path_obj, "translation": c, "scale": s, "isDynamic": False,
+                           "isWall": False, "mapThickness": 0.0, "mapResolution": res(s)})
+    length = case.fill.length or L
+    # SPlisHSPlasH fills a block with round(extent / dx) - 1 particles a direction, so the
+    # block is one spacing larger than the water: the same lattice as ours (2D: one layer)
+    f_lo, f_hi = box([0.0] * dim, [length] + ([W] if dim == 3 else []) + [case.fill.depth], depth=0.5 * dx)
+    start = [c - 0.5 * s - 0.5 * dx for c, s in zip(f_lo, f_hi)]
+    end = [c + 0.5 * s + 0.5 * dx for c, s in zip(f_lo, f_hi)]
+    return {"Configuration": {"particleRadius": 0.5 * dx, "sim2D": dim == 2, "simulationMethod": 4,
+                              "gravitation": [0.0, -case.fluid.gravity, 0.0], "cflMethod": 1, "cflFactor": 0.5,
+                              "cflMaxTimeStepSize": 0.005, "maxIterations": 100, "maxError": 0.01,
+                              "maxIterationsV": 100, "maxErrorV": 0.1, "enableDivergenceSolver": True,
+                              "boundaryHandlingMethod": 2, "stopAt": t_end},
+            "Materials": [{"id": "Fluid", "density0": case.fluid.density, "viscosityMethod": 1,
+                           "viscosity": case.fluid.viscosity}],
+            "RigidBodies": bodies,
+            "FluidBlocks": [{"id": "Fluid", "denseMode": 0, "start": start, "end": end, "translation": [0.0, 0.0, 0.0],
+                             "scale": [1.0, 1.0, 1.0]}]}
+
+
+def run_peer(case, t_end, every, tmp):
+    py = ensure_peer()
+    obj = os.path.join(tmp, "cube.obj")
+    with open(obj, "w") as fh:
+        fh.write(CUBE)
+    scene = os.path.join(tmp, "scene.json")
+    with open(scene, "w") as fh:
+        json.dump(peer_scene(case, t_end, obj), fh)
+    drv = os.path.join(tmp, "driver.py")
+    with open(drv, "w") as fh:
+        fh.write(DRIVER)
+    env = dict(os.environ, LD_PRELOAD=PRELOAD, OMP_NUM_THREADS="2")
+    proc = subprocess.run([py, drv, scene, tmp, str(every)], env=env, capture_output=True, text=True)
+    if proc.returncode != 0:
+        return {"status": f"failed (exit {proc.returncode}): {proc.stderr.strip()[-200:]}"}
+    with open(os.path.join(tmp, "peer.json")) as fh:
+        r = json.load(fh)
+    r["status"] = "ok"
+    # peer (x, y up, z) -> ours (x, [y,] z)
+    r["fronts"] = [surge_front(np.array(s)[:, [0, 1]] if case.dim == 2 else np.array(s)[:, [0, 2, 1]],
+                               case.particles.spacing) for s in r.pop("samples")]
+    return r
+
+
+def run_ours(case_file, overrides, ranks, tmp, dx):
+    from sph_petsc.output import read_snapshot
+    import glob
+    out = os.path.join(tmp, "ours")
+    cmd = mpirun(ranks, "-m", "sph_petsc", case_file, "--out", out, "--quiet")
+    for o in overrides:
+        cmd += ["--set", o]
+    proc = subprocess.run(cmd, env=mpi_env(), cwd=ROOT, capture_output=True, text=True)
+    path = os.path.join(out, "summary.json")
+    if not os.path.exists(path):
+        return {"status": f"aborted: {proc.stderr.strip()[-200:]}"}
+    with open(path) as fh:
+        s = json.load(fh)
+    ts, fronts = [], []
+    for f in sorted(glob.glob(os.path.join(out, "snapshots", "snap_*.h5"))):
+        d = read_snapshot(f)
+        ts.append(float(d["time"]))
+        fronts.append(surge_front(d["position"][d["kind"] == 0], dx))
+    return {"status": s["status"], "wall_seconds": s["wall_seconds"], "t_final": s["t_final"], "steps": s["steps"],
+            "n_fluid": s["n_fluid"], "dt_mean": s.get("dt_mean"), "front_t": ts, "fronts": fronts}
+
+
+def front_error(ts, fronts, a=0.1, g=9.81):
+    ref = np.array([r for r in np.loadtxt(DATA, delimiter=",", comments="#", dtype=str) if r[0] != "T"], dtype=float)
+    T = np.array(ts) * math.sqrt(2 * g / a)
+    Z = np.array(fronts) / a
+    m = ref[:, 0] <= T[-1] + 1e-9
+    return float(np.sqrt(np.mean((np.interp(ref[m, 0], T, Z) - ref[m, 1]) ** 2)))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", nargs="+", default=["2d", "3d"], choices=["2d", "3d"])
+    ap.add_argument("--dx2d", type=float, default=0.005)
+    ap.add_argument("--t2d", type=float, default=0.25)
+    ap.add_argument("--t3d", type=float, default=0.6)
+    ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
+    args = ap.parse_args()
+    rows, raw = [], {}
+    for scene in args.scenes:
+        if scene == "2d":
+            case_file, t_end, every = os.path.join(ROOT, "cases", "dam_break_2d.yaml"), args.t2d, 0.005
+            ov = [f"particles.spacing={args.dx2d}", f"time.t_end={t_end}", f"time.output_interval={every}"]
+        else:
+            case_file, t_end, every = os.path.join(ROOT, "cases", "dam_break_3d.yaml"), args.t3d, 0.0
+            ov = [f"time.t_end={t_end}", "time.output_interval=0", "output.snapshots=false"]
+        case = load_case(case_file, ov)
+        dx = case.particles.spacing
+        with tempfile.TemporaryDirectory() as tmp:
+            ours = run_ours(case_file, ov, args.ranks, tmp, dx)
+        with tempfile.TemporaryDirectory() as tmp:
+            peer = run_peer(case, t_end, every, tmp)
+        res = {"ours": ours, "peer": peer}
+        for who, r in res.items():
+            if r["status"] == "ok" and r.get("t_final"):
+                r["wall_per_sim_second"] = r["wall_seconds"] / r["t_final"]
+                if scene == "2d" and r["fronts"]:
+                    r["front_rms"] = front_error(r["front_t"], r["fronts"])
+        ratio = ours.get("wall_per_sim_second", float("nan")) / peer.get("wall_per_sim_second", float("nan")) \
+            if peer.get("wall_per_sim_second") else float("nan")
+        raw[scene] = dict(res, ratio=ratio, t_end=t_end, dx=dx)
+        fmt = lambda v, f: (f % v) if isinstance(v, (int, float)) and v == v else "-"
+        rows.append(f"| {scene} | {dx} | {t_end} | {ours.get('n_fluid', '-')} / {peer.get('n_fluid', '-')} | "
+                    f"{ours['status'][:40]} / {peer['status'][:40]} | {fmt(ours.get('steps'), '%d')} / "
+                    f"{fmt(peer.get('steps'), '%d')} | {fmt(ours.get('wall_per_sim_second'), '%.1f')} / "
+                    f"{fmt(peer.get('wall_per_sim_second'), '%.1f')} | {fmt(ratio, '%.1f')} | "
+                    f"{fmt(ours.get('front_rms'), '%.3f')} / {fmt(peer.get('front_rms'), '%.3f')} |")
+    table = "\n".join([
+        "| scene | dx [m] | simulated [s] | fluid particles (ours / DFSPH) | status | steps | "
+        "wall s per simulated s | ratio ours/DFSPH | front RMS in Z (ours / DFSPH) |",
+        "|---|---|---|---|---|---|---|---|---|"] + rows)
+    write_results(args.out, "peers", table, raw)
+
+
+if __name__ == "__main__":
+    main()

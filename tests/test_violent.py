@@ -1,0 +1,101 @@
+"""Violent flows: the particle noise does not grow as dt shrinks, a dam break survives its
+wall impact at its CFL step, and no fluid ends up inside a solid."""
+
+import glob
+import json
+import os
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import CASES, ROOT, run_cli
+from sph_petsc.boundary import keep_out_of_solids
+from sph_petsc.config import load_case
+from sph_petsc.output import read_snapshot
+from sph_petsc.probes import surge_front
+
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+from particle_quality import velocity_noise  # noqa: E402
+
+
+def box_noise(out):
+    """Velocity noise and pressure RMS of the interior fluid in the last snapshot
+    (bench/particle_quality.py's definitions)."""
+    from sph_petsc.kernels import normalisation
+
+    snap = sorted(glob.glob(os.path.join(out, "snapshots", "snap_*.h5")))[-1]
+    d = read_snapshot(snap)
+    fl = d["kind"] == 0
+    x, u, p = d["position"][fl], d["velocity"][fl], d["pressure"][fl]
+    dx, h = 0.01, 0.012
+    inner = (x[:, 1] > 0.03) & (x[:, 1] < 0.20)
+    noise = velocity_noise(x, u, inner, h, normalisation(2, h), dx * dx)
+    prms = float(np.sqrt(np.mean((p[inner] - 1000 * 9.81 * (0.3 - x[inner, 1])) ** 2)))
+    return noise, prms, float(d["time"])
+
+
+@pytest.mark.serial_only
+@pytest.mark.parametrize("projection", ["consistent"])
+def test_noise_does_not_grow_as_dt_shrinks(tmp_path, projection):
+    """The box-baffle sloshing case to 2 s at dt = 1e-3 and 5e-4 s: the particle-scale
+    velocity noise and the pressure RMS at the smaller step are at most 1.5x those at the
+    larger one.  With the seed's increment form (``physics.projection=increment``) the
+    same runs gave 0.0089 -> 0.026 m/s and 48 -> 219 Pa (docs/dt-convergence.md): the
+    test fails on it."""
+    res = {}
+    for dt in (1e-3, 5e-4):
+        out = tmp_path / f"dt{dt}"
+        proc = run_cli([os.path.join(CASES, "slosh_box_baffle.yaml"), "--out", str(out), "--quiet",
+                        "--set", f"time.dt={dt}", "--set", "time.t_end=2.0", "--set", "time.output_interval=2.0",
+                        "--set", f"physics.projection={projection}"])
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        s = json.loads((out / "summary.json").read_text())
+        assert s["config"]["physics"]["projection"] == projection and s["dt"] == dt
+        res[dt] = box_noise(str(out))
+        assert abs(res[dt][2] - 2.0) < 1e-9
+    (n1, p1, _), (n2, p2, _) = res[1e-3], res[5e-4]
+    assert n1 > 0 and p1 > 0
+    assert n2 <= 1.5 * n1, (n1, n2)
+    assert p2 <= 1.5 * p1, (p1, p2)
+
+
+@pytest.mark.serial_only
+def test_dam_break_survives_the_wall_impact(tmp_path):
+    """Martin & Moyce's column (a = 0.1 m) at dx = 1 cm with dt: auto, to 0.4 s: the surge
+    hits the far wall (Z = 5) at about 0.22 s and runs up it.  The run completes, every fluid
+    particle is accounted for, and none sits inside a solid."""
+    out = tmp_path / "db"
+    proc = run_cli([os.path.join(CASES, "dam_break_2d.yaml"), "--out", str(out), "--quiet",
+                    "--set", "particles.spacing=0.01", "--set", "time.t_end=0.4",
+                    "--set", "time.output_interval=0.02"])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "ok" and s["dt"] == "auto" and s["t_final"] == pytest.approx(0.4)
+    assert s["n_fluid_final"] + s["n_spilled"] == s["n_fluid"]
+    L = 0.5
+    fronts, inside = [], 0
+    for f in sorted(glob.glob(str(out / "snapshots" / "snap_*.h5"))):
+        d = read_snapshot(f)
+        x = d["position"][d["kind"] == 0]
+        fronts.append(surge_front(x, 0.01))
+        inside += int(np.sum((x[:, 0] < 0) | (x[:, 0] > L) | (x[:, 1] < 0)))
+    assert max(fronts) >= L - 1e-9   # the surge reached the far wall
+    assert inside == 0
+
+
+def test_keep_out_of_solids_projects_to_the_faces():
+    case = load_case(os.path.join(CASES, "slosh_box_baffle.yaml"))
+    x = np.array([[-0.01, 0.1], [0.81, 0.2], [0.4, -0.002], [0.10, 0.15], [0.4, 0.2], [-0.05, 0.9]])
+    u = np.array([[-1.0, 0.0], [2.0, 1.0], [0.0, -3.0], [0.5, 0.0], [1.0, 1.0], [-1.0, 0.0]])
+    fluid = np.ones(len(x), dtype=bool)
+    gap = 0.0025
+    n = keep_out_of_solids(case, x, u, fluid, gap)
+    assert n == 4   # three into the tank walls, one into the left box; the free one and the one above the rim stay
+    assert np.allclose(x[0], [gap, 0.1]) and u[0, 0] == 0.0
+    assert np.allclose(x[1], [0.8 - gap, 0.2]) and u[1, 0] == 0.0 and u[1, 1] == 1.0
+    assert np.allclose(x[2], [0.4, gap]) and u[2, 1] == 0.0
+    # (0.10, 0.15) is at the box's centre column: nearest face is the left or right one, 5 cm away,
+    # or the top/bottom one at 5 cm too; whichever, it is outside the box now
+    assert not (0.05 - gap < x[3, 0] < 0.15 + gap and 0.10 - gap < x[3, 1] < 0.20 + gap)
+    assert np.allclose(x[4], [0.4, 0.2]) and np.allclose(x[5], [-0.05, 0.9])
