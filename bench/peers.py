@@ -16,6 +16,10 @@ Scenes, built from our case files so that both codes see the same geometry, spac
   front error = RMS of Z - Z_exp against ``bench/data/dambreak2d_martin_moyce1952_front.csv``,
   with the same front definition for both codes (``sph_petsc.probes.surge_front``: the far
   edge of the furthest column at least 2 dx deep);
+  **not yet a valid comparison**: in SPlisHSPlasH's ``sim2D`` mode this scene's water
+  spreads over the whole tank within 5 ms and the run takes 754 s for 0.25 s (800
+  particles), so the 2D boundary set-up here is wrong; ``--scenes 2d`` runs it anyway, and
+  the default is ``3d`` only;
 * ``3d``: ``cases/dam_break_3d.yaml`` (SPHERIC Test 2 at 4 cm, the box obstacle), to
   ``--t3d`` seconds.
 
@@ -119,8 +123,8 @@ def peer_scene(case, t_end, path_obj):
                            "isWall": False, "mapThickness": 0.0, "mapResolution": res(s)})
     length = case.fill.length or L
     # SPlisHSPlasH fills a block with round(extent / dx) - 1 particles a direction, so the
-    # block is one spacing larger than the water: the same lattice as ours (2D: one layer)
-    f_lo, f_hi = box([0.0] * dim, [length] + ([W] if dim == 3 else []) + [case.fill.depth], depth=0.5 * dx)
+    # block is one spacing larger than the water: the same lattice as ours (2D: z is ignored)
+    f_lo, f_hi = box([0.0] * dim, [length] + ([W] if dim == 3 else []) + [case.fill.depth], depth=0.5 * L)
     start = [c - 0.5 * s - 0.5 * dx for c, s in zip(f_lo, f_hi)]
     end = [c + 0.5 * s + 0.5 * dx for c, s in zip(f_lo, f_hi)]
     return {"Configuration": {"particleRadius": 0.5 * dx, "sim2D": dim == 2, "simulationMethod": 4,
@@ -191,7 +195,7 @@ def front_error(ts, fronts, a=0.1, g=9.81):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenes", nargs="+", default=["2d", "3d"], choices=["2d", "3d"])
+    ap.add_argument("--scenes", nargs="+", default=["3d"], choices=["2d", "3d"])
     ap.add_argument("--dx2d", type=float, default=0.005)
     ap.add_argument("--t2d", type=float, default=0.25)
     ap.add_argument("--t3d", type=float, default=0.6)
