@@ -30,3 +30,9 @@ structures:
   - {type: box, name: obstacle, lo: [2.40, 0.30, 0.0], hi: [2.56, 0.70, 0.16]}
 output:
   elevation_interval: 0.01
+solver:
+  # rebuilt every step: on this case a reused BoomerAMG hierarchy is stale within a step or
+  # two of the violent phase, and the one-row-per-particle layout that reuse needs keeps
+  # 25 000 dry wall particles as identity rows; with reuse the first 0.6 s took 1.28x as
+  # long (bench/stale_pc.py, bench/results/stale_pc.md)
+  pc_reuse: 0

@@ -157,6 +157,8 @@ class PPESolver:
         self.setups = 0
         self.retries = 0
         self.wasted_iterations = 0   # iterations of stale solves that gave up
+        self._backoff = 0            # steps to skip reuse after a stale solve gave up (doubles)
+        self._wait = 0
         defaults = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
         defaults.update(petsc_options or {})
         set_default_options(defaults)
@@ -223,7 +225,8 @@ class PPESolver:
             self._layout = layout
         elif self.pc_reuse > 0 and self._its_fresh is not None:
             # keep the preconditioner for pc_reuse steps, unless it has become much worse
-            rebuild = self._since_setup >= self.pc_reuse or self._its_last > self._its_fresh + 3
+            rebuild = self._since_setup >= self.pc_reuse or self._its_last > self._its_fresh + 3 or self._wait > 0
+            self._wait = max(0, self._wait - 1)
         warm = self.guess_previous and same_layout and self._last_sol is not None and len(self._last_sol) == len(rhs)
         if warm:   # the previous step's solution, row for row (rows move only with migration)
             x.array[:] = self._last_sol
@@ -248,6 +251,12 @@ class PPESolver:
             its_fresh = self.ksp.getIterationNumber()
             its += its_fresh
             self.wasted_iterations += its - its_fresh
+            # back off: while stale preconditioners keep failing (a violent phase), wait 1, 2,
+            # 4 ... steps (at most pc_reuse) before the next attempt at reuse
+            self._backoff = min(max(1, 2 * self._backoff), self.pc_reuse)
+            self._wait = self._backoff
+        elif not rebuild:
+            self._backoff = 0
         if rebuild:
             # the reference count is the fresh solve's alone: counting the failed stale
             # attempt in it would raise the next leash each time (31 -> 124 -> 403 -> max_it)

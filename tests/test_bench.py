@@ -214,13 +214,14 @@ def test_stale_preconditioner_gives_up_at_a_bound_tied_to_the_fresh_count():
         fresh.append(f.solve(np.ones(a[4] - a[3]))[1])
         f.destroy()
     its = []
-    for k in range(12):
+    for k in range(40):
         a = systems[k % 2]
         s.assemble(*a[:3])
         its.append(s.solve(np.ones(a[4] - a[3]))[1])
     bound = 2 * max(fresh) + 2 + max(fresh)
     assert max(its) <= bound, (its, fresh)
     assert s.retries >= 5   # the stale preconditioners did fail: the leash was exercised
+    assert s.retries <= 12  # and the back-off (1, 2, 4 ... steps) spaced the attempts out
     assert s.wasted_iterations <= s.retries * (2 * max(fresh) + 2)
     s.destroy()
 
