@@ -60,8 +60,9 @@ def box_pair(tmp_path_factory, projection="consistent"):
 @pytest.mark.serial_only
 def test_velocity_noise_does_not_grow_as_dt_shrinks(tmp_path_factory):
     """Velocity noise at 5e-4 s at most 1.5x that at 1e-3 s (box case, 2 s).  With the seed's
-    increment form (``physics.projection=increment``) the same runs gave 0.0089 -> 0.026 m/s
-    (docs/dt-convergence.md), and this test fails on it."""
+    increment form the noise at 2 s was 0.0089 m/s at 1e-3 and 0.026 m/s at 5e-4 (the latter
+    with the collision applied every second step, docs/dt-convergence.md's first table), a
+    ratio of 2.9 that this bound rejects."""
     res = box_pair(tmp_path_factory)
     n1, n2 = res[1e-3][0], res[5e-4][0]
     assert n1 > 0
