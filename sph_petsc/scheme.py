@@ -53,6 +53,7 @@ enters as the body force f = (A w^2 sin(wt), -g) (DESIGN.md), and walls are at r
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from . import boundary, operators as op
@@ -81,8 +82,9 @@ class Neighbourhood:
     indices: np.ndarray
     geo: object
 
-    @property
+    @cached_property
     def fluid(self):
+        """Owned rows that are fluid (computed once: every stage reads it)."""
         return self.kind[:self.n] == op.FLUID
 
 
