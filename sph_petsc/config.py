@@ -97,6 +97,7 @@ class Initial:
 @dataclass(frozen=True)
 class Physics:
     viscosity: bool = True            # laminar viscous term (Morris et al. 1997)
+    wall_slip: Literal["no_slip", "free_slip"] = "no_slip"   # wall velocity in the viscous term (Adami et al. 2012), operators.wall_viscous_velocity
     free_surface_threshold: float = 0.9   # surface if kernel sum < threshold * full-lattice value
     free_surface_asymmetry: float = 0.2   # ... or if h |sum V grad W| > this
     free_surface_asymmetry_density: float = 0.97   # ... and the kernel sum is below this * full-lattice value

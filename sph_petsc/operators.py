@@ -246,10 +246,57 @@ def viscous_acceleration(x, u, kind, n_rows, indptr, indices, h, alpha, vol, nu,
         nu lap u_i = sum_j V_j nu F_ij (u_j - u_i),   F_ij from :func:`brookshaw_factor`.
 
     The physical kinematic viscosity enters directly; no artificial viscosity (seed eq. 9,
-    DESIGN).  Wall particles carry the wall velocity, which gives a no-slip wall.
+    DESIGN).  Wall particles enter with the velocity of :func:`wall_viscous_velocity`
+    (no-slip or free-slip), which the caller puts into ``u``.
     """
     fk = pairs[2] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)[2]
     return _viscous_acceleration(u, kind, n_rows, indptr, indices, fk, nu)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _wall_viscous_velocity(x, u, kind, n_rows, indptr, indices, h, alpha, no_slip):
+    dim = u.shape[1]
+    out = u[:n_rows].copy()
+    for i in range(n_rows):
+        if kind[i] == FLUID:
+            continue
+        s = 0.0
+        acc = np.zeros(dim)
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            if kind[j] != FLUID:
+                continue
+            wgt = w(np.sqrt(_dist2(x, i, j)), h, alpha)
+            s += wgt
+            for d in range(dim):
+                acc[d] += wgt * u[j, d]
+        if s > 0.0:
+            for d in range(dim):
+                out[i, d] = 2.0 * u[i, d] - acc[d] / s if no_slip else acc[d] / s
+    return out
+
+
+def wall_viscous_velocity(x, u, kind, n_rows, indptr, indices, h, alpha, no_slip):
+    """The velocity that a wall particle carries in the viscous term (``physics.wall_slip``),
+    after Adami, Hu & Adams (2012, J. Comput. Phys. 231:7057, eqs. 22-23).  With the Shepard
+    average of the fluid around wall particle w,
+
+        u~_w = sum_f u_f W_wf / sum_f W_wf,
+
+    ``no_slip``:   u_w = 2 u_wall - u~_w.  The wall particle mirrors the nearby fluid about
+                   the wall velocity, so that the velocity interpolated at the wall face is
+                   u_wall: the no-slip condition sits at the face, not at the wall
+                   particles (which stand dx/2 and more behind it).  Giving the wall
+                   particles u_wall itself (Morris et al. 1997 without their extrapolation)
+                   underestimates the shear, the more so the finer the layer spacing.
+    ``free_slip``: u_w = u~_w: the wall carries the fluid's own velocity, so no shear stress
+                   acts across the wall (du/dn = 0).
+
+    Wall rows with no fluid neighbour keep their own velocity; fluid rows are returned
+    unchanged.  ``u``: owned rows then ghosts (the sum reads ghost fluid); the result has the
+    owned rows only, so the caller refreshes the ghosts before the viscous sum.
+    """
+    return _wall_viscous_velocity(x, u, kind, n_rows, indptr, indices, h, alpha, bool(no_slip))
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")

@@ -159,7 +159,12 @@ class SMACScheme:
         fluid, n = nb.fluid, nb.n
         acc = np.zeros((n, self.dim)) if self.consistent else self._grad_p(nb, parts.p)
         if self.nu > 0:
-            acc += op.viscous_acceleration(nb.x, parts.u, nb.kind, n, nb.indptr, nb.indices, self.h, self.alpha,
+            u_visc = parts.u.copy()   # walls carry the no-slip / free-slip velocity (physics.wall_slip)
+            u_visc[:n] = op.wall_viscous_velocity(nb.x, parts.u, nb.kind, n, nb.indptr, nb.indices, self.h,
+                                                  self.alpha, self.case.physics.wall_slip == "no_slip")
+            with self.phases("halo"):
+                self.decomp.update_ghosts(u_visc)
+            acc += op.viscous_acceleration(nb.x, u_visc, nb.kind, n, nb.indptr, nb.indices, self.h, self.alpha,
                                            self.vol, self.nu, self.eta2, nb.geo.pairs)
         f = self.body_force(t)
         acc[fluid] += f
@@ -314,45 +319,41 @@ class SMACScheme:
         return parts, StepStats(its, n_surface, np.sqrt(speed2))
 
     def warmup(self, parts):
-        """Compile (or load from cache) every Numba kernel: one step of every stage on a copy
-        of the real data, with the PETSc solve replaced by a zero solution."""
+        """Compile (or load from cache) every Numba kernel that this case's step uses: one
+        ``step`` (the same stages, so nothing can be left out) on a copy of the real data, with
+        the PETSc solve replaced by a zero solution and the halo by the identity."""
+        from contextlib import nullcontext
         from copy import deepcopy
 
-        saved = (self.ppe, self.phases, self.decomp)
+        comm = self.comm
 
         class _NoSolve:
             def assemble(self, *a):
-                self.n = len(a[0]) - 1
+                pass
 
             def solve(self, rhs):
                 return np.zeros(len(rhs)), 0
 
-        class _NoHalo:   # the copy has no ghosts
-            comm = self.comm
+        class _NoHalo:   # the copy has no ghosts and stays where it is
+            def __init__(self):
+                self.comm = comm
+
+            def migrate(self, p):
+                return p
+
+            def maybe_rebalance(self, p, tol):
+                return p
+
+            def exchange_halo(self, p):
+                pass
 
             def update_ghosts(self, *fields):
                 pass
 
-        class _NoPhases:
-            def __call__(self, name):
-                import contextlib
-                return contextlib.nullcontext()
-
+        saved = (self.ppe, self.phases, self.decomp, self.solid_contacts)
         try:
-            self.ppe, self.phases, self.decomp = _NoSolve(), _NoPhases(), _NoHalo()
-            copy = deepcopy(parts)
-            nb = self.relations(copy)
-            code = self.free_surface(nb)
-            u_star = self.predictor(copy, nb, 0.0, 1e-3)
-            rows = self.ppe_source(copy, nb, code, u_star, 0.0, 1e-3)
-            p_prime, _ = self.solve(copy, nb, rows)
-            u_new = self.corrector(copy, nb, u_star, p_prime, 1e-3)
-            op.fluid_contact(nb.x, u_star, nb.kind, nb.n, nb.indptr, nb.indices, 0.0, 0.2)
-            op.wall_contact(nb.x, u_new.copy(), nb.kind, nb.n, nb.indptr, nb.indices, 0.0)
-            dr = op.shifting(nb.geo.grad_c, u_new, nb.kind[:nb.n], code == boundary.DIRICHLET, nb.n, self.h, 1e-3, 1.0)
-            op.touches(nb.n, nb.indptr, nb.indices, np.zeros(copy.n_total, dtype=np.bool_))
-            op.shift_correction(nb.x, u_star, copy.p, nb.kind, nb.geo.lmat, dr, code == boundary.UNKNOWN, nb.n,
-                                nb.indptr, nb.indices, self.h, self.alpha, self.vol, nb.geo.pairs)
+            self.ppe, self.phases, self.decomp = _NoSolve(), (lambda name: nullcontext()), _NoHalo()
+            self.step(deepcopy(parts), 0.0, 1e-3)
         finally:
-            self.ppe, self.phases, self.decomp = saved
+            self.ppe, self.phases, self.decomp, self.solid_contacts = saved
         self.comm.Barrier()
