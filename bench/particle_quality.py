@@ -36,7 +36,9 @@ def velocity_deviation(x, u, h, alpha, vol):
     not enter)."""
     n = len(x)
     ip, ind = neighbour_lists(x, n, 2 * h, np.arange(n))
-    wk = op.pair_cache(x, n, ip, ind, h, alpha, vol, 0.0)[0]
+    dim = x.shape[1]
+    kernel = op.Kernel(dim, vol ** (1.0 / dim), h)
+    wk = op.Neighbourhood(x, np.zeros(n, dtype=np.int8), n, ip, ind, kernel).geo.pairs[0]
     row = np.repeat(np.arange(n), np.diff(ip))
     w0 = w(0.0, h, alpha)
     den = w0 + np.bincount(row, weights=wk, minlength=n)
@@ -122,7 +124,7 @@ def main():
         x = d["position"]
         n = len(x)
         ip, ind = neighbour_lists(x, n, 2 * h, d["gid"])
-        dens, _, _ = op.surface_indicators(x, n, ip, ind, h, alpha, dx ** dim, w(dx, h, alpha))
+        dens = op.Neighbourhood(x, d["kind"], n, ip, ind, op.Kernel(dim, dx, h)).geo.density
         fluid = d["kind"] == 0
         inner = fluid & (x[:, -1] > 0.03) & (x[:, -1] < 0.2)
         z, p = x[fluid, -1], d["pressure"][fluid]

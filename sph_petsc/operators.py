@@ -7,16 +7,20 @@ particle, fluid or wall, carries the same volume).  Rows ``i`` are the owned par
 take part in the sums with their own state (the wall velocity, and a pressure from the PPE
 rows of :func:`wall_rhs`); see :mod:`sph_petsc.boundary` for the wall treatment.
 
-Each function states the discrete formula it evaluates.
+Each function states the discrete formula it evaluates.  The compiled kernels (``_name``)
+take plain arrays; the functions that the scheme calls take a :class:`Neighbourhood` (the
+positions, kinds and neighbour CSR of one step, with its :class:`Kernel` and the
+position-only sums of :class:`Geometry`) and the fields they act on.
 """
 
 from enum import IntEnum
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from .kernels import dwdr, w
+from .kernels import SUPPORT, dwdr, normalisation, w
 
 class Kind(IntEnum):
     """Particle kinds (``Particles.kind``)."""
@@ -142,36 +146,54 @@ def _geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
     return (wk, gk, fk), dens, asym, grad_c, lmat, n_fluid
 
 
-def geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
-    """Everything that depends on the positions only, in one pass: the per-pair kernel
-    values that every operator below reads (``pairs``), the surface indicators of
-    :func:`surface_indicators`, the correction matrices of :func:`kernel_correction`, and
-    the number of fluid neighbours of each row (for :func:`sph_petsc.boundary.classify`).
-    ``w_dx`` = W(dx), for the anti-clustering factor.  Returns a :class:`Geometry`."""
-    return Geometry(*_geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx))
+class Kernel:
+    """The cubic spline (:mod:`sph_petsc.kernels`) at smoothing length h on particles of
+    spacing dx: alpha_D, the particle volume V = dx^D, the Laplacian's guard
+    eta^2 = 0.01 h^2 (:func:`brookshaw_factor`), W(dx) (the anti-clustering factor of
+    :func:`Neighbourhood`'s ``grad_c``) and the support radius 2h."""
+
+    def __init__(self, dim, dx, h):
+        self.dim, self.dx, self.h = dim, dx, h
+        self.alpha = normalisation(dim, h)
+        self.vol = dx ** dim
+        self.eta2 = 0.01 * h * h
+        self.w_dx = w(dx, h, self.alpha)
+        self.support = SUPPORT * h
 
 
-def pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2):
-    """Per-pair kernel values, computed once per step and read by every operator below:
-    (W_ij, V_j W'(r)/r, V_j F_ij), each an array over the neighbour CSR entries."""
-    kind = np.zeros(len(x), dtype=np.int8)
-    return geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, 1.0).pairs
+class Neighbourhood:
+    """The relations of one step: positions ``x`` and kinds (owned rows ``0 .. n-1`` first,
+    then ghosts), the neighbour CSR of the owned rows, the :class:`Kernel`, and ``geo``, the
+    :class:`Geometry` of the positions, computed once here in one pass over the pairs:
 
-
-def surface_indicators(x, n_rows, indptr, indices, h, alpha, vol, w_dx):
-    """Kernel sum n_i = W(0) + sum_j W_ij, concentration gradient grad C_i =
-    sum_j V_j grad_i W_ij, and support asymmetry s_i = h |grad C_i|.
-
-    All sum over fluid and wall neighbours; :func:`sph_petsc.boundary.classify` uses n and
-    s to find the free surface.  In a full lattice s_i = 0; with a half-empty support
-    s_i ~ 0.56 (h = 1.2 dx), growing under compression.  The returned grad C, for the
-    shifting, carries the anti-clustering factor of Lind et al. (2012, eq. 22),
-    1 + 0.2 (W_ij / W(dx))^4 (``w_dx`` = W(dx)), which separates particle pairs that come
-    much closer than dx.  Computed by :func:`geometry`.
+    * ``pairs``: (W_ij, V_j W'(r)/r, V_j F_ij) per CSR entry, read by every operator below;
+    * ``density``: the kernel sum n_i = W(0) + sum_j W_ij (fluid and wall neighbours);
+    * ``asymmetry``: s_i = h |sum_j V_j grad_i W_ij|, 0 in a full lattice and about 0.56
+      with a half-empty support (h = 1.2 dx), growing under compression;
+      :func:`sph_petsc.boundary.classify` finds the free surface from n and s;
+    * ``grad_c``: grad C_i = sum_j V_j grad_i W_ij with the anti-clustering factor
+      1 + 0.2 (W_ij / W(dx))^4 of Lind et al. (2012, eq. 22), which separates pairs much
+      closer than dx (for :func:`shifting`);
+    * ``lmat``: L_i = B_i^-1, B_i = sum_j V_j grad_i W_ij (x) (x_j - x_i) (Bonet & Lok
+      1999), with which sum_j V_j (f_j - f_i) L_i grad_i W_ij is exact for linear f;
+      where B_i is near-singular (|det| < 1e-3, few neighbours) L_i = I;
+    * ``fluid_neighbours``: the number of fluid neighbours of each row.
     """
-    kind = np.zeros(len(x), dtype=np.int8)
-    g = geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, 0.0, w_dx)
-    return g.density, g.asymmetry, g.grad_c
+
+    def __init__(self, x, kind, n, indptr, indices, kernel):
+        self.x, self.kind, self.n = x, kind, n
+        self.indptr, self.indices, self.kernel = indptr, indices, kernel
+        k = kernel
+        self.geo = Geometry(*_geometry(x, kind, n, indptr, indices, k.h, k.alpha, k.vol, k.eta2, k.w_dx))
+
+    @cached_property
+    def fluid(self):
+        """Owned rows that are fluid (computed once: every stage reads it)."""
+        return self.kind[:self.n] == FLUID
+
+    @property
+    def csr(self):
+        return self.n, self.indptr, self.indices
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -198,7 +220,7 @@ def _pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, gk, rho):
     return out
 
 
-def pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, h, alpha, vol, rho, pairs=None):
+def pressure_acceleration(nb, p, rho):
     """-(1/rho) grad p_i by the kernel-corrected difference form (Bonet & Lok 1999):
 
         -(1/rho) grad p_i = -(1/rho) sum_j V_j (p_j - p_i) L_i grad_i W_ij,
@@ -209,10 +231,9 @@ def pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, h, alpha, v
     free surface its gradient of p' is inconsistent with the PPE Laplacian, and the
     projection *amplified* the divergence there four-fold (tests/test_operators.py keeps
     the measurement), so particles near the surface blew up within 0.5 s of still water.
-    ``lmat`` is from :func:`kernel_correction`.  Evaluated on fluid rows only.
+    ``L_i`` is the Neighbourhood's ``lmat``.  Evaluated on fluid rows only.
     """
-    gk = pairs[1] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, 0.0)[1]
-    return _pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, gk, rho)
+    return _pressure_acceleration(nb.x, p, nb.kind, nb.geo.lmat, *nb.csr, nb.geo.pairs[1], rho)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -240,7 +261,7 @@ def _viscous_acceleration(u, kind, n_rows, indptr, indices, fk, nu):
     return out
 
 
-def viscous_acceleration(x, u, kind, n_rows, indptr, indices, h, alpha, vol, nu, eta2, pairs=None):
+def viscous_acceleration(nb, u, nu):
     """nu lap u_i by the laminar form of Morris, Fox & Zhu (1997):
 
         nu lap u_i = sum_j V_j nu F_ij (u_j - u_i),   F_ij from :func:`brookshaw_factor`.
@@ -249,12 +270,11 @@ def viscous_acceleration(x, u, kind, n_rows, indptr, indices, h, alpha, vol, nu,
     DESIGN).  Wall particles enter with the velocity of :func:`wall_viscous_velocity`
     (no-slip or free-slip), which the caller puts into ``u``.
     """
-    fk = pairs[2] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)[2]
-    return _viscous_acceleration(u, kind, n_rows, indptr, indices, fk, nu)
+    return _viscous_acceleration(u, nb.kind, *nb.csr, nb.geo.pairs[2], nu)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _wall_viscous_velocity(x, u, kind, n_rows, indptr, indices, h, alpha, no_slip):
+def _wall_viscous_velocity(x, u, kind, n_rows, indptr, indices, wk, no_slip):
     dim = u.shape[1]
     out = u[:n_rows].copy()
     for i in range(n_rows):
@@ -266,7 +286,7 @@ def _wall_viscous_velocity(x, u, kind, n_rows, indptr, indices, h, alpha, no_sli
             j = indices[k]
             if kind[j] != FLUID:
                 continue
-            wgt = w(np.sqrt(_dist2(x, i, j)), h, alpha)
+            wgt = wk[k]
             s += wgt
             for d in range(dim):
                 acc[d] += wgt * u[j, d]
@@ -276,7 +296,7 @@ def _wall_viscous_velocity(x, u, kind, n_rows, indptr, indices, h, alpha, no_sli
     return out
 
 
-def wall_viscous_velocity(x, u, kind, n_rows, indptr, indices, h, alpha, no_slip):
+def wall_viscous_velocity(nb, u, no_slip):
     """The velocity that a wall particle carries in the viscous term (``physics.wall_slip``),
     after Adami, Hu & Adams (2012, J. Comput. Phys. 231:7057, eqs. 22-23).  With the Shepard
     average of the fluid around wall particle w,
@@ -296,7 +316,7 @@ def wall_viscous_velocity(x, u, kind, n_rows, indptr, indices, h, alpha, no_slip
     unchanged.  ``u``: owned rows then ghosts (the sum reads ghost fluid); the result has the
     owned rows only, so the caller refreshes the ghosts before the viscous sum.
     """
-    return _wall_viscous_velocity(x, u, kind, n_rows, indptr, indices, h, alpha, bool(no_slip))
+    return _wall_viscous_velocity(nb.x, u, nb.kind, *nb.csr, nb.geo.pairs[0], bool(no_slip))
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
@@ -326,18 +346,6 @@ def _inverse_or_identity(b, out):
                 a1, a2 = (c + 1) % 3, (c + 2) % 3
                 c1, c2 = (a + 1) % 3, (a + 2) % 3
                 out[a, c] = (b[a1, c1] * b[a2, c2] - b[a1, c2] * b[a2, c1]) / det
-
-
-def kernel_correction(x, n_rows, indptr, indices, h, alpha, vol):
-    """L_i = B_i^-1,  B_i = sum_j V_j grad_i W_ij (x) (x_j - x_i)  (Bonet & Lok 1999).
-
-    With L_i the corrected gradient sum_j V_j (f_j - f_i) L_i grad_i W_ij is exact for
-    linear f.  Where B_i is near-singular (|det| < 1e-3, a particle with few neighbours)
-    L_i = I, the plain difference form.  Returns an (n_rows, D, D) array.  Computed by
-    :func:`geometry`.
-    """
-    kind = np.zeros(len(x), dtype=np.int8)
-    return geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, 0.0, 1.0).lmat
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -379,7 +387,7 @@ def _divergence(x, u, lmat, n_rows, indptr, indices, gk):
     return out
 
 
-def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol, pairs=None):
+def divergence(nb, u):
     """Kernel-corrected divergence, exact for linear fields:
 
         div u_i = sum_j V_j (u_j - u_i) . (L_i grad_i W_ij).
@@ -387,10 +395,9 @@ def divergence(x, u, lmat, n_rows, indptr, indices, h, alpha, vol, pairs=None):
     The seed's eq. (16) as printed is a gradient-type symmetric form; this one is
     consistent in the interior and next to walls and the free surface, and uses the same
     L_i as the pressure gradient, so that div(grad) matches the PPE Laplacian for smooth
-    fields.  ``lmat`` from :func:`kernel_correction`.
+    fields.
     """
-    gk = pairs[1] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, 0.0)[1]
-    return _divergence(x, u, lmat, n_rows, indptr, indices, gk)
+    return _divergence(nb.x, u, nb.geo.lmat, *nb.csr, nb.geo.pairs[1])
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -413,7 +420,7 @@ def _wall_rhs(x, p, kind, n_rows, indptr, indices, fk, rho, force):
     return out
 
 
-def wall_rhs(x, p, kind, n_rows, indptr, indices, h, alpha, vol, eta2, rho, force, pairs=None):
+def wall_rhs(nb, p, rho, force):
     """Right-hand side (per unit volume) of the wall rows of the PPE.
 
     A wall particle's pressure is the weighted mean of its fluid neighbours' pressure
@@ -433,12 +440,10 @@ def wall_rhs(x, p, kind, n_rows, indptr, indices, h, alpha, vol, eta2, rho, forc
 
     Returns that sum divided by V (``ppe_rows`` multiplies by V) for wall rows, 0 else.
     """
-    fk = pairs[2] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)[2]
-    return _wall_rhs(x, p, kind, n_rows, indptr, indices, fk, rho, np.asarray(force, dtype=np.float64))
+    return _wall_rhs(nb.x, p, nb.kind, *nb.csr, nb.geo.pairs[2], rho, np.asarray(force, dtype=np.float64))
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
-def wall_contact(x, u, kind, n_rows, indptr, indices, r_contact):
+def wall_contact(nb, u, r_contact):
     """Remove the velocity of fluid particles toward wall particles closer than r_contact.
 
     For each fluid-wall pair with r_ij < r_contact and (u_i . n) < 0, n = r_ij / r, the
@@ -446,8 +451,14 @@ def wall_contact(x, u, kind, n_rows, indptr, indices, r_contact):
     codes (e.g. Lee et al. 2011) used as a guard: a free-surface particle has p = 0 and
     cannot build the pressure that keeps other fluid away from a wall, so at the meniscus
     nothing else stops it.  At rest fluid-wall distances are >= dx, and r_contact (default
-    0.9 dx) never acts there.  Modifies ``u`` in place; returns the number of contacts.
+    0.9 dx) never acts there.  Modifies ``u`` (owned rows) in place; returns the number of
+    contacts.
     """
+    return _wall_contact(nb.x, u, nb.kind, *nb.csr, r_contact)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _wall_contact(x, u, kind, n_rows, indptr, indices, r_contact):
     dim = x.shape[1]
     hits = 0
     rc2 = r_contact * r_contact
@@ -472,8 +483,7 @@ def wall_contact(x, u, kind, n_rows, indptr, indices, r_contact):
     return hits
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
-def fluid_contact(x, u, kind, n_rows, indptr, indices, r_contact, restitution):
+def fluid_contact(nb, u, r_contact, restitution):
     """Velocity change of the fluid-fluid collision model of MPS codes (Lee et al. 2011).
 
     For each fluid pair closer than r_contact that is approaching, (u_i - u_j) . n < 0
@@ -492,6 +502,11 @@ def fluid_contact(x, u, kind, n_rows, indptr, indices, r_contact, restitution):
     visible change in the pressure noise of violent sloshing (README, limitations).
     Returns the velocity change of the owned rows (fluid rows only).
     """
+    return _fluid_contact(nb.x, u, nb.kind, *nb.csr, r_contact, restitution)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _fluid_contact(x, u, kind, n_rows, indptr, indices, r_contact, restitution):
     dim = x.shape[1]
     du = np.zeros((n_rows, dim))
     rc2 = r_contact * r_contact
@@ -516,8 +531,7 @@ def fluid_contact(x, u, kind, n_rows, indptr, indices, r_contact, restitution):
     return du
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
-def shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
+def shifting(nb, u, surface, dt, coeff):
     """Particle shifting displacement (Lind, Xu, Stansby & Rogers 2012):
 
         dr_i = -D grad C_i,   D = A h |u_i| dt,
@@ -525,8 +539,14 @@ def shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
     which moves particles down the gradient of the particle concentration C and so keeps
     the distribution regular (the divergence-free projection alone lets it cluster).  On
     free-surface particles only the tangential part is kept, dr -= (dr . n) n with
-    n = -grad C / |grad C|, so the surface does not diffuse.  Fluid rows only.
+    n = -grad C / |grad C|, so the surface does not diffuse.  Fluid rows only; grad C is the
+    Neighbourhood's ``grad_c``.
     """
+    return _shifting(nb.geo.grad_c, u, nb.kind, surface, nb.n, nb.kernel.h, dt, coeff)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
     dim = grad_c.shape[1]
     dr = np.zeros((n_rows, dim))
     for i in range(n_rows):
@@ -586,7 +606,7 @@ def _shift_correction(x, u, p, kind, lmat, dr, correct_p, n_rows, indptr, indice
     return du, dp
 
 
-def shift_correction(x, u, p, kind, lmat, dr, correct_p, n_rows, indptr, indices, h, alpha, vol, pairs=None):
+def shift_correction(nb, u, p, dr, correct_p):
     """First-order Taylor correction of the flow variables of shifted particles
     (Lind, Xu, Stansby & Rogers 2012, eq. 23; Xu, Stansby & Laurence 2009):
 
@@ -602,14 +622,17 @@ def shift_correction(x, u, p, kind, lmat, dr, correct_p, n_rows, indptr, indices
     Off by default (``physics.shifting_correction``): measured on the box-baffle case it
     made the velocity and pressure noise worse, not better (scheme.py's docstring).
     """
-    gk = pairs[1] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, 0.0)[1]
-    return _shift_correction(x, u, p, kind, lmat, dr, correct_p, n_rows, indptr, indices, gk)
+    return _shift_correction(nb.x, u, p, nb.kind, nb.geo.lmat, dr, correct_p, *nb.csr, nb.geo.pairs[1])
+
+
+def touches(nb, flag):
+    """out_i = True when a neighbour j of i (or i itself) has flag_j: e.g. the particles
+    whose kernel support reaches a free-surface particle."""
+    return _touches(*nb.csr, flag)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def touches(n_rows, indptr, indices, flag):
-    """out_i = True when a neighbour j of i (or i itself) has flag_j: e.g. the particles
-    whose kernel support reaches a free-surface particle."""
+def _touches(n_rows, indptr, indices, flag):
     out = np.zeros(n_rows, dtype=np.bool_)
     for i in range(n_rows):
         if flag[i]:
@@ -633,10 +656,9 @@ def _laplacian(f, n_rows, indptr, indices, fk):
     return out
 
 
-def laplacian(x, f, n_rows, indptr, indices, h, alpha, vol, eta2, pairs=None):
+def laplacian(nb, f):
     """lap f_i = sum_j V_j F_ij (f_j - f_i): the operator whose negative the PPE assembles."""
-    fk = pairs[2] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)[2]
-    return _laplacian(f, n_rows, indptr, indices, fk)
+    return _laplacian(f, *nb.csr, nb.geo.pairs[2])
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -702,8 +724,7 @@ def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, 
         r_i += 1
     return indptr_a, cols, vals, rhs
 
-def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, alpha, vol, eta2,
-             own_num=None, fixed_diag=0.0, pairs=None, grad_ref=None):
+def ppe_rows(nb, row, dirichlet, rhs_source, own_num=None, fixed_diag=0.0, grad_ref=None):
     """Local CSR (global column numbers) of A p' = b, A = -V_i lap, symmetric positive definite.
 
     ``row[j]`` is the global PPE unknown number of local particle j, -1 for a Dirichlet
@@ -739,9 +760,8 @@ def ppe_rows(x, kind, row, dirichlet, rhs_source, n_rows, indptr, indices, h, al
     extrapolated from the fluid, see :func:`wall_rhs`.
     """
     if own_num is None:
-        own_num = row[:n_rows]
-    fk = pairs[2] if pairs is not None else pair_cache(x, n_rows, indptr, indices, h, alpha, vol, eta2)[2]
+        own_num = row[:nb.n]
     if grad_ref is None:
-        grad_ref = np.zeros((0, x.shape[1]))
-    return _ppe_rows(x, kind, row, own_num, float(fixed_diag), dirichlet, rhs_source, n_rows, indptr, indices,
-                     fk, vol, grad_ref)
+        grad_ref = np.zeros((0, nb.x.shape[1]))
+    return _ppe_rows(nb.x, nb.kind, row, own_num, float(fixed_diag), dirichlet, rhs_source, *nb.csr,
+                     nb.geo.pairs[2], nb.kernel.vol, grad_ref)

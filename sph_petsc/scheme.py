@@ -53,11 +53,9 @@ enters as the body force f = (A w^2 sin(wt), -g) (DESIGN.md), and walls are at r
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 from . import boundary, operators as op
-from .kernels import SUPPORT, normalisation, w
 from .neighbors import NeighbourSearch
 
 STAGES = ("exchange", "relations", "free_surface", "predictor", "ppe_source", "solve", "corrector",
@@ -71,23 +69,6 @@ class StepStats:
     max_speed: float
 
 
-@dataclass
-class Neighbourhood:
-    """The relations of one step: positions and kinds (owned rows first, then ghosts), the
-    neighbour CSR, and the position-only sums of :func:`sph_petsc.operators.geometry`."""
-    x: np.ndarray
-    kind: np.ndarray
-    n: int
-    indptr: np.ndarray
-    indices: np.ndarray
-    geo: object
-
-    @cached_property
-    def fluid(self):
-        """Owned rows that are fluid (computed once: every stage reads it)."""
-        return self.kind[:self.n] == op.FLUID
-
-
 class SMACScheme:
     def __init__(self, case, decomposition, ppe, phases):
         self.case = case
@@ -98,22 +79,17 @@ class SMACScheme:
         pc, phys = case.particles, case.physics
         self.dim = case.dim
         self.dx = pc.spacing
-        self.h = pc.h
-        self.support = SUPPORT * self.h
-        self.alpha = normalisation(self.dim, self.h)
-        self.vol = self.dx ** self.dim
-        self.eta2 = 0.01 * self.h ** 2
+        self.kernel = k = op.Kernel(self.dim, pc.spacing, pc.h)
         self.rho = case.fluid.density
         self.nu = case.fluid.viscosity if phys.viscosity else 0.0
         self.consistent = phys.projection == "consistent"
-        self.n0 = boundary.full_lattice_density(self.dim, self.dx, self.h, self.alpha)
-        self.w_dx = w(self.dx, self.h, self.alpha)
-        self.neighbours = NeighbourSearch(self.support)
+        self.n0 = boundary.full_lattice_density(self.dim, self.dx, k.h, k.alpha)
+        self.neighbours = NeighbourSearch(k.support)
         self.solid_contacts = 0
         # with a reused preconditioner the PPE keeps one row per owned particle, so that its
         # size changes only when particles migrate (see operators.ppe_rows)
         self.full_layout = case.solver.pc_reuse > 0
-        self.fixed_diag = boundary.interior_diagonal(self.dim, self.dx, self.h, self.alpha, self.eta2) \
+        self.fixed_diag = boundary.interior_diagonal(self.dim, self.dx, k.h, k.alpha, k.eta2) \
             if self.full_layout else 0.0
 
     def body_force(self, t):
@@ -138,9 +114,7 @@ class SMACScheme:
         with self.phases("neighbours"):
             indptr, indices = self.neighbours(parts.x, n, parts.pid)
         with self.phases("operators"):
-            geo = op.geometry(parts.x, parts.kind, n, indptr, indices, self.h, self.alpha, self.vol, self.eta2,
-                              self.w_dx)
-        return Neighbourhood(parts.x, parts.kind, n, indptr, indices, geo)
+            return op.Neighbourhood(parts.x, parts.kind, n, indptr, indices, self.kernel)
 
     def free_surface(self, nb):
         """Row code per owned particle (boundary.classify): UNKNOWN, DIRICHLET or EXCLUDED."""
@@ -151,8 +125,7 @@ class SMACScheme:
 
     def _grad_p(self, nb, p):
         """-(1/rho) G p on the owned fluid rows (operators.pressure_acceleration)."""
-        return op.pressure_acceleration(nb.x, p, nb.kind, nb.geo.lmat, nb.n, nb.indptr, nb.indices, self.h,
-                                        self.alpha, self.vol, self.rho, nb.geo.pairs)
+        return op.pressure_acceleration(nb, p, self.rho)
 
     def predictor(self, parts, nb, t, dt):
         """u* (owned and ghost rows; ghosts are refreshed in ``ppe_source``)."""
@@ -160,12 +133,10 @@ class SMACScheme:
         acc = np.zeros((n, self.dim)) if self.consistent else self._grad_p(nb, parts.p)
         if self.nu > 0:
             u_visc = parts.u.copy()   # walls carry the no-slip / free-slip velocity (physics.wall_slip)
-            u_visc[:n] = op.wall_viscous_velocity(nb.x, parts.u, nb.kind, n, nb.indptr, nb.indices, self.h,
-                                                  self.alpha, self.case.physics.wall_slip == "no_slip")
+            u_visc[:n] = op.wall_viscous_velocity(nb, parts.u, self.case.physics.wall_slip == "no_slip")
             with self.phases("halo"):
                 self.decomp.update_ghosts(u_visc)
-            acc += op.viscous_acceleration(nb.x, u_visc, nb.kind, n, nb.indptr, nb.indices, self.h, self.alpha,
-                                           self.vol, self.nu, self.eta2, nb.geo.pairs)
+            acc += op.viscous_acceleration(nb, u_visc, self.nu)
         f = self.body_force(t)
         acc[fluid] += f
         u_star = parts.u.copy()
@@ -199,19 +170,17 @@ class SMACScheme:
             self.decomp.update_ghosts(u_star, row)
         with self.phases("operators"):
             row = row.astype(np.int64)
-            args = (nb.n, nb.indptr, nb.indices, self.h, self.alpha, self.vol)
-            source = -(rho / dt) * op.divergence(nb.x, u_star, nb.geo.lmat, *args, nb.geo.pairs)
+            source = -(rho / dt) * op.divergence(nb, u_star)
             tau = self.case.physics.density_relaxation_time
             if tau > 0:   # only where the support is full, and beyond the dead band (docstring)
-                full = fluid & ~op.touches(n, nb.indptr, nb.indices, row == boundary.DIRICHLET)
+                full = fluid & ~op.touches(nb, row == boundary.DIRICHLET)
                 dev = 1.0 - nb.geo.density[full] / self.n0
                 band = self.case.physics.density_relaxation_band
                 dev = np.sign(dev) * np.maximum(np.abs(dev) - band, 0.0)
                 source[full] -= rho / (dt * tau) * dev      # alpha = dt / tau
             p_ref = np.zeros_like(parts.p) if self.consistent else parts.p
             walls = ~fluid
-            source[walls] = op.wall_rhs(nb.x, p_ref, nb.kind, *args, self.eta2, rho, self.body_force(t + dt),
-                                        nb.geo.pairs)[walls]
+            source[walls] = op.wall_rhs(nb, p_ref, rho, self.body_force(t + dt))[walls]
             grad_ref = -rho * self._grad_p(nb, parts.p) if self.consistent else None
         return row, own_num, unknown, -p_ref, source, grad_ref
 
@@ -220,9 +189,7 @@ class SMACScheme:
         row, own_num, unknown, dirichlet, source, grad_ref = rows
         n = nb.n
         with self.phases("ppe_assembly"):
-            a_ptr, a_cols, a_vals, rhs = op.ppe_rows(nb.x, nb.kind, row, dirichlet, source, n, nb.indptr,
-                                                     nb.indices, self.h, self.alpha, self.vol, self.eta2, own_num,
-                                                     self.fixed_diag, nb.geo.pairs, grad_ref)
+            a_ptr, a_cols, a_vals, rhs = op.ppe_rows(nb, row, dirichlet, source, own_num, self.fixed_diag, grad_ref)
             self.ppe.assemble(a_ptr, a_cols, a_vals)
             del a_ptr, a_cols, a_vals   # PETSc holds its own copy: free these before the solve
         with self.phases("ppe_solve"):
@@ -255,10 +222,9 @@ class SMACScheme:
                 self.decomp.update_ghosts(u_star)
         with self.phases("operators"):
             if phys.fluid_contact > 0:
-                u_new += op.fluid_contact(nb.x, u_star, nb.kind, nb.n, nb.indptr, nb.indices,
-                                          phys.fluid_contact * dx, phys.restitution)
+                u_new += op.fluid_contact(nb, u_star, phys.fluid_contact * dx, phys.restitution)
             if phys.wall_contact > 0:
-                op.wall_contact(nb.x, u_new, nb.kind, nb.n, nb.indptr, nb.indices, phys.wall_contact * dx)
+                op.wall_contact(nb, u_new, phys.wall_contact * dx)
 
     def shift(self, nb, code, u_new, dt):
         phys = self.case.physics
@@ -266,9 +232,9 @@ class SMACScheme:
             return None
         with self.phases("operators"):
             surface = code == boundary.DIRICHLET
-            dr = op.shifting(nb.geo.grad_c, u_new, nb.kind[:nb.n], surface, nb.n, self.h, dt, phys.shifting)
+            dr = op.shifting(nb, u_new, surface, dt, phys.shifting)
             if phys.wall_contact > 0:   # the wall guard holds for the shift too
-                op.wall_contact(nb.x, dr, nb.kind, nb.n, nb.indptr, nb.indices, phys.wall_contact * self.dx)
+                op.wall_contact(nb, dr, phys.wall_contact * self.dx)
         return dr
 
     def shift_correction(self, parts, nb, code, u_star, u_new, p_prime, dr):
@@ -277,8 +243,7 @@ class SMACScheme:
             self.decomp.update_ghosts(u_star)
         with self.phases("operators"):
             p_next = parts.p + p_prime   # p_{n+1} on owned and ghost particles
-            du, dp = op.shift_correction(nb.x, u_star, p_next, nb.kind, nb.geo.lmat, dr, code == boundary.UNKNOWN,
-                                         nb.n, nb.indptr, nb.indices, self.h, self.alpha, self.vol, nb.geo.pairs)
+            du, dp = op.shift_correction(nb, u_star, p_next, dr, code == boundary.UNKNOWN)
             u_new += du
             p_prime[:nb.n] += dp
 

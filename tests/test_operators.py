@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 from sph_petsc import operators as op
-from sph_petsc.kernels import normalisation
 from sph_petsc.neighbors import neighbour_lists
 
 DX, H = 0.01, 0.012
@@ -19,12 +18,12 @@ def block(dim, n=12, jitter=0.0, seed=0):
     return x
 
 
-def build(x):
-    dim = x.shape[1]
+def build(x, kind=None):
+    """The Neighbourhood of every particle of ``x`` (all rows, no ghosts); all fluid by default."""
     n = len(x)
-    pid = np.arange(n)
-    ip, ind = neighbour_lists(x, n, 2 * H, pid)
-    return n, ip, ind, normalisation(dim, H), DX ** dim
+    ip, ind = neighbour_lists(x, n, 2 * H, np.arange(n))
+    kind = np.zeros(n, dtype=np.int8) if kind is None else kind
+    return op.Neighbourhood(x, kind, n, ip, ind, op.Kernel(x.shape[1], DX, H))
 
 
 def interior(x, n=12, margin=2.5):
@@ -33,7 +32,8 @@ def interior(x, n=12, margin=2.5):
 
 def test_neighbour_lists_match_brute_force():
     x = block(2, 9, jitter=0.3)
-    n, ip, ind, _, _ = build(x)
+    nb = build(x)
+    n, ip, ind = nb.csr
     d = np.sqrt(((x[:, None] - x[None]) ** 2).sum(-1))
     for i in range(n):
         expect = set(np.nonzero((d[i] < 2 * H) & (np.arange(n) != i))[0])
@@ -46,11 +46,10 @@ def test_divergence_of_linear_field_is_exact(dim, jitter):
     """Corrected divergence: exact for u = G x + c everywhere (interior and boundary rows)."""
     n_side = 12 if dim == 2 else 8
     x = block(dim, n_side, jitter)
-    n, ip, ind, alpha, vol = build(x)
+    nb = build(x)
     g = np.random.default_rng(1).normal(size=(dim, dim))
     u = x @ g.T + 0.3
-    lmat = op.kernel_correction(x, n, ip, ind, H, alpha, vol)
-    div = op.divergence(x, u, lmat, n, ip, ind, H, alpha, vol)
+    div = op.divergence(nb, u)
     assert np.allclose(div, np.trace(g), atol=1e-9 * abs(np.trace(g)) + 1e-9)
 
 
@@ -58,12 +57,10 @@ def test_divergence_of_linear_field_is_exact(dim, jitter):
 def test_pressure_gradient_of_linear_field_is_exact(dim):
     n_side = 12 if dim == 2 else 8
     x = block(dim, n_side, jitter=0.2)
-    n, ip, ind, alpha, vol = build(x)
+    nb = build(x)
     grad = np.arange(1.0, dim + 1.0) * 1000.0
     p = x @ grad + 50.0
-    kind = np.zeros(n, dtype=np.int8)
-    lmat = op.kernel_correction(x, n, ip, ind, H, alpha, vol)
-    acc = op.pressure_acceleration(x, p, kind, lmat, n, ip, ind, H, alpha, vol, 1000.0)
+    acc = op.pressure_acceleration(nb, p, 1000.0)
     assert np.allclose(acc, -grad / 1000.0, rtol=1e-9, atol=1e-9)
 
 
@@ -74,7 +71,8 @@ def test_shift_correction_is_exact_for_linear_fields(dim):
     rows not flagged for pressure correction keep their pressure."""
     n_side = 12 if dim == 2 else 8
     x = block(dim, n_side, jitter=0.2)
-    n, ip, ind, alpha, vol = build(x)
+    nb = build(x)
+    n = nb.n
     rng = np.random.default_rng(4)
     g = rng.normal(size=(dim, dim))
     u = x @ g.T + 0.3
@@ -84,9 +82,7 @@ def test_shift_correction_is_exact_for_linear_fields(dim):
     dr[::7] = 0.0   # rows that did not shift
     correct_p = np.ones(n, dtype=np.bool_)
     correct_p[::3] = False
-    kind = np.zeros(n, dtype=np.int8)
-    lmat = op.kernel_correction(x, n, ip, ind, H, alpha, vol)
-    du, dp = op.shift_correction(x, u, p, kind, lmat, dr, correct_p, n, ip, ind, H, alpha, vol)
+    du, dp = op.shift_correction(nb, u, p, dr, correct_p)
     assert np.allclose(du, dr @ g.T, rtol=0, atol=1e-9 * np.abs(g).max() * DX)
     assert np.allclose(dp[correct_p], (dr @ grad)[correct_p], rtol=0, atol=1e-9 * np.abs(grad).max() * DX)
     assert np.all(dp[~correct_p] == 0.0)
@@ -101,9 +97,9 @@ def test_laplacian_of_quadratic_interior(dim):
     """
     n_side = 14 if dim == 2 else 10
     x = block(dim, n_side)
-    n, ip, ind, alpha, vol = build(x)
+    nb = build(x)
     f = (x ** 2).sum(1)
-    lap = op.laplacian(x, f, n, ip, ind, H, alpha, vol, 0.01 * H * H)
+    lap = op.laplacian(nb, f)
     inner = interior(x, n_side)
     assert np.all(np.abs(lap[inner] / (2 * dim) - 1) < 0.03)
 
@@ -114,28 +110,27 @@ def test_projection_does_not_amplify_divergence_at_free_surface():
     from sph_petsc.ppe import PPESolver
 
     x = block(2, 16)
-    n, ip, ind, alpha, vol = build(x)
+    nb = build(x)
+    n = nb.n
     from sph_petsc import boundary
 
-    kind = np.zeros(n, dtype=np.int8)
-    geo = op.geometry(x, kind, n, ip, ind, H, alpha, vol, 0.0, 1.0)
-    n0 = boundary.full_lattice_density(2, DX, H, alpha)
-    code = boundary.classify(kind, geo.density, geo.asymmetry, n0, 0.9, 0.2, geo.fluid_neighbours)
+    geo = nb.geo
+    n0 = boundary.full_lattice_density(2, DX, H, nb.kernel.alpha)
+    code = boundary.classify(nb.kind, geo.density, geo.asymmetry, n0, 0.9, 0.2, geo.fluid_neighbours)
     unknown = code == 0
     row = np.where(unknown, np.cumsum(unknown) - 1, code).astype(np.int64)
     u = np.stack([np.sin(np.pi * x[:, 0] / 0.16), np.sin(np.pi * x[:, 1] / 0.2)], 1) * 0.01
-    lmat = op.kernel_correction(x, n, ip, ind, H, alpha, vol)
-    div0 = op.divergence(x, u, lmat, n, ip, ind, H, alpha, vol)
+    div0 = op.divergence(nb, u)
     rho, dt = 1000.0, 1e-3
-    a, c, v, rhs = op.ppe_rows(x, kind, row, np.zeros(n), -(rho / dt) * div0, n, ip, ind, H, alpha, vol, 0.01 * H * H)
+    a, c, v, rhs = op.ppe_rows(nb, row, np.zeros(n), -(rho / dt) * div0)
     from mpi4py import MPI
     solver = PPESolver(MPI.COMM_SELF, rtol=1e-10)
     solver.assemble(a, c, v)
     sol, _ = solver.solve(rhs)
     pp = np.zeros(n)
     pp[unknown] = sol
-    u1 = u + dt * op.pressure_acceleration(x, pp, kind, lmat, n, ip, ind, H, alpha, vol, rho)
-    div1 = op.divergence(x, u1, lmat, n, ip, ind, H, alpha, vol)
+    u1 = u + dt * op.pressure_acceleration(nb, pp, rho)
+    div1 = op.divergence(nb, u1)
     near_surface = unknown & ~interior(x, 16, margin=3)
     assert np.abs(div1[near_surface]).mean() < np.abs(div0[near_surface]).mean()
     assert np.abs(div1[unknown & interior(x, 16, 4)]).mean() < 0.1 * np.abs(div0[unknown & interior(x, 16, 4)]).mean()
@@ -144,14 +139,15 @@ def test_projection_does_not_amplify_divergence_at_free_surface():
 
 def test_ppe_matrix_symmetric_positive_diagonal():
     x = block(2, 10, jitter=0.2)
-    n, ip, ind, alpha, vol = build(x)
+    n = len(x)
     kind = np.zeros(n, dtype=np.int8)
     kind[x[:, 1] < 2 * DX] = op.WALL
+    nb = build(x, kind)
     row = np.arange(n)
     row[x[:, 1] > 8 * DX] = -1
     unk = row >= 0
     row[unk] = np.arange(unk.sum())
-    a, c, v, rhs = op.ppe_rows(x, kind, row, np.ones(n), np.zeros(n), n, ip, ind, H, alpha, vol, 0.01 * H * H)
+    a, c, v, rhs = op.ppe_rows(nb, row, np.ones(n), np.zeros(n))
     m = len(a) - 1
     dense = np.zeros((m, m))
     for i in range(m):
@@ -165,10 +161,9 @@ def test_fluid_contact_conserves_momentum_and_separates_close_pairs(dim):
     """The collision guard keeps total momentum, reverses approaching close pairs
     (scaled by the restitution e) and leaves a lattice at its spacing untouched."""
     x = block(dim, 6, jitter=0.45, seed=3)
-    n, ip, ind, _, _ = build(x)
-    kind = np.zeros(n, dtype=np.int64)
-    u = np.random.default_rng(4).normal(size=(n, dim))
-    du = op.fluid_contact(x, u, kind, n, ip, ind, 0.8 * DX, 0.2)
+    nb = build(x)
+    u = np.random.default_rng(4).normal(size=(nb.n, dim))
+    du = op.fluid_contact(nb, u, 0.8 * DX, 0.2)
     assert np.abs(du).max() > 0                      # the jittered block has close pairs
     np.testing.assert_allclose(du.sum(axis=0), 0.0, atol=1e-12)
     # a single approaching pair: normal relative velocity -> -e times itself
@@ -176,11 +171,8 @@ def test_fluid_contact_conserves_momentum_and_separates_close_pairs(dim):
     x2[1, 0] = 0.5 * DX
     u2 = np.zeros((2, dim))
     u2[0, 0], u2[1, 0], u2[:, -1] = 1.0, -1.0, 0.3
-    n2, ip2, ind2, _, _ = build(x2)
-    v = u2 + op.fluid_contact(x2, u2, np.zeros(2, dtype=np.int64), n2, ip2, ind2, 0.8 * DX, 0.2)
+    v = u2 + op.fluid_contact(build(x2), u2, 0.8 * DX, 0.2)
     np.testing.assert_allclose(v[1, 0] - v[0, 0], -0.2 * (u2[1, 0] - u2[0, 0]))
     np.testing.assert_allclose(v[:, -1], 0.3)       # tangential velocity untouched
     lattice = block(dim, 6)
-    n3, ip3, ind3, _, _ = build(lattice)
-    assert not op.fluid_contact(lattice, u[:n3], np.zeros(n3, dtype=np.int64), n3, ip3, ind3,
-                                0.8 * DX, 0.2).any()
+    assert not op.fluid_contact(build(lattice), u[:len(lattice)], 0.8 * DX, 0.2).any()

@@ -15,7 +15,6 @@ import pytest
 from scipy.special import erf
 
 from sph_petsc import operators as op
-from sph_petsc.kernels import normalisation
 from sph_petsc.neighbors import neighbour_lists
 
 DX, H = 0.01, 0.012
@@ -35,15 +34,16 @@ def stokes_first_problem(no_slip, nu=1e-3, dt=0.004, t_end=0.6, U=1.0, nx=40, nz
     ghosts[len(lo):, 0] -= period
     xa, ka = np.concatenate([x, ghosts]), np.concatenate([kind, kind[src]])
     ip, ind = neighbour_lists(xa, n, 2 * H, np.arange(len(xa)))
-    alpha, fluid = normalisation(2, H), kind == op.FLUID
+    nb = op.Neighbourhood(xa, ka, n, ip, ind, op.Kernel(2, DX, H))
+    fluid = kind == op.FLUID
     u = np.zeros((len(xa), 2))
     u[:n][fluid, 0] = U
     u[n:] = u[src]
     for _ in range(round(t_end / dt)):
         uv = u.copy()
-        uv[:n] = op.wall_viscous_velocity(xa, u, ka, n, ip, ind, H, alpha, no_slip)
+        uv[:n] = op.wall_viscous_velocity(nb, u, no_slip)
         uv[n:] = uv[src]
-        acc = op.viscous_acceleration(xa, uv, ka, n, ip, ind, H, alpha, DX ** 2, nu, 0.01 * H * H)
+        acc = op.viscous_acceleration(nb, uv, nu)
         u[:n][fluid] += dt * acc[fluid]
         u[n:] = u[src]
     return x[fluid, 1], u[:n][fluid, 0], u[:n][fluid, 1]
