@@ -3,7 +3,7 @@
 Free surface
     A fluid particle is a free-surface particle when its support is partly empty by
     either of two tests on sums over fluid *and* wall neighbours
-    (:func:`sph_petsc.operators.surface_indicators`):
+    (the Neighbourhood's ``density`` and ``asymmetry``, :mod:`sph_petsc.operators`):
 
     * kernel sum n_i < beta n_0, n_0 that of a full lattice: the number-density test of
       Koshizuka & Oka (1996, MPS; beta = 0.97 with their weight).  With h = 1.2 dx a
@@ -16,16 +16,16 @@ Free surface
       the wall stable.  (The same idea as the normal-vector tests of Lee et al. 2008 and
       Marrone et al. 2010, in its simplest form.)  It counts only where the kernel sum is
       also below ``beta_asym`` n_0 (0.97): in violent sloshing a disordered interior
-      particle can pass gamma with a full support, and without that guard such particles
-      became p = 0 "bubbles" inside the water that grew until the run failed (box-baffle
-      case, 6.0 s; with it the case ran past 7 s).
+      particle can pass gamma with a full support, and would become a p = 0 "bubble"
+      inside the water.
 
     Surface particles get the Dirichlet condition p_{n+1} = 0, i.e. p' = -p_n.
 
 Walls
     Fixed wall particles fill the kernel support outside the fluid (``ceil(2h/dx)``
-    layers) and carry the wall velocity (zero in the tank frame) in the divergence and
-    the viscous term (no-slip), and the wall particles enter the free-surface sums.
+    layers) and carry the wall velocity (zero in the tank frame) in the divergence, the
+    mirrored or the fluid's velocity in the viscous term (``physics.wall_slip``,
+    :func:`sph_petsc.operators.wall_viscous_velocity`), and enter the free-surface sums.
     Their pressure is a PPE unknown whose row couples to fluid neighbours only
     (:func:`sph_petsc.operators.wall_rhs`): the weighted mean of the fluid pressure
     continued by the body force, a symmetric, implicit form of the generalised wall
@@ -34,31 +34,11 @@ Walls
     gradient sees the walls' linear continuation).  A wall particle without a fluid
     neighbour is left out of the system and keeps p = 0.
 
-    Tried and rejected (measured on the still-water and standing-wave cases):
-
-    * every wall particle an ordinary PPE unknown with the fluid's equation (MPS style,
-      Koshizuka et al. 1998; Shao & Lo 2003): checkerboard wall pressures (-935 / +160 /
-      -115 Pa down a wall) and a spurious current of 7 cm/s at the meniscus of still water;
-      applying the surface test to wall particles as well made the corner unstable;
-    * the explicit Adami extrapolation with walls outside the PPE: inconsistent with the
-      zero-flux PPE rows next to the wall, unstable within 0.6 s of still water;
-    * clipping wall pressures at zero (after the solve, or pair by pair): unstable.
-
     Fluid-wall contact is guarded by :func:`sph_petsc.operators.wall_contact`, and close
     fluid pairs by the collision model :func:`sph_petsc.operators.fluid_contact`: surface
     particles carry p = 0, so only that keeps them apart where the surface runs up a wall.
 
-    Tried and rejected for the free surface (measured on still water and the standing wave):
-
-    * ghost air: surface particles kept as unknowns, p = 0 put on an interface dx/2 outside
-      through ghost-fluid weights (kappa (S_0 - A_ii) on the diagonal) in the Laplacian and
-      the gradient.  Exact on a flat lattice surface, but with the tank wall rising above
-      the water the meniscus corner drifts (8 mm/s after 1 s of still water) and the
-      standing wave failed at 0.55 s;
-    * the total-pressure projection (Cummins & Rudman 1999) instead of the increment:
-      still water failed at 0.75 s;
-    * taking "dry" wall particles (no non-surface fluid neighbour) out of the system:
-      9 mm/s in still water, standing wave failed at 0.75 s.
+    The alternatives that were measured and rejected are in docs/alternatives.md.
 """
 
 import numpy as np

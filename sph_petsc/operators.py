@@ -72,12 +72,9 @@ class Geometry(NamedTuple):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
-    """One pass over the pairs for every quantity of :class:`Geometry`.
-
-    The per-row sums are kept in scalars (x, y, z components; B is symmetric), which the
-    compiler holds in registers: the three separate passes this replaced (kernel values,
-    surface indicators, kernel correction) cost 2.5 times as much on the slosh case.
-    """
+    """One pass over the pairs for every quantity of :class:`Geometry`; the per-row sums
+    are kept in scalars (x, y, z components; B is symmetric), which the compiler holds in
+    registers."""
     dim = x.shape[1]
     three = dim == 3
     m = indptr[n_rows]
@@ -226,12 +223,10 @@ def pressure_acceleration(nb, p, rho):
         -(1/rho) grad p_i = -(1/rho) sum_j V_j (p_j - p_i) L_i grad_i W_ij,
 
     exact for linear pressure fields wherever L_i exists (interior, walls and free
-    surface alike), so a hydrostatic field is an exact equilibrium.  The seed's eq. (6)
-    (symmetric form, p_i + p_j) was tried first: with the kernel support truncated at the
-    free surface its gradient of p' is inconsistent with the PPE Laplacian, and the
-    projection *amplified* the divergence there four-fold (tests/test_operators.py keeps
-    the measurement), so particles near the surface blew up within 0.5 s of still water.
-    ``L_i`` is the Neighbourhood's ``lmat``.  Evaluated on fluid rows only.
+    surface alike), so a hydrostatic field is an exact equilibrium.  Not the seed's
+    symmetric eq. (6) (p_i + p_j): where the support is truncated at the free surface that
+    gradient does not match the PPE Laplacian, and the projection amplifies the divergence
+    there (docs/alternatives.md; tests/test_operators.py).  ``L_i`` is the Neighbourhood's ``lmat``.  Evaluated on fluid rows only.
     """
     return _pressure_acceleration(nb.x, p, nb.kind, nb.geo.lmat, *nb.csr, nb.geo.pairs[1], rho)
 
@@ -435,8 +430,7 @@ def wall_rhs(nb, p, rho, force):
         sum_f a_wf (p'_w - p'_f) = sum_f a_wf [rho f . (x_w - x_f) - p_w^n + p_f^n].
 
     Not clipped at zero: a wall above the water line takes the (negative) hydrostatic
-    continuation.  Clipping it (after the solve, or pair by pair with p^n) was tried: the
-    corrected gradient needs the linear continuation, and still water went unstable.
+    continuation, which the corrected gradient needs to see a linear field.
 
     Returns that sum divided by V (``ppe_rows`` multiplies by V) for wall rows, 0 else.
     """
@@ -494,12 +488,9 @@ def fluid_contact(nb, u, r_contact, restitution):
     the result depends neither on the order of the pairs nor on the rank count.
 
     Why: a free-surface particle carries the Dirichlet value p = 0, so no pressure keeps
-    two surface particles apart.  Where the surface climbs a wall they pile up (pairs
-    at 0.15 dx were measured in the standing wave just before it failed at 1.4 s); this
+    two surface particles apart, and where the surface climbs a wall they pile up; this
     guard is what stops that.  At rest no pair is closer than dx, and it never acts.
-    It acts on u_{n+1}, after the corrector.  Applying it to u* instead (so that the PPE
-    removes the divergence of its impulses) was tried on the box-baffle case for 12 s: no
-    visible change in the pressure noise of violent sloshing (README, limitations).
+    It acts on u_{n+1}, after the corrector (docs/alternatives.md).
     Returns the velocity change of the owned rows (fluid rows only).
     """
     return _fluid_contact(nb.x, u, nb.kind, *nb.csr, r_contact, restitution)
@@ -619,8 +610,7 @@ def shift_correction(nb, u, p, dr, correct_p):
     largest in shear layers and at the corners of structures.  The correction removes its
     first-order part.  ``correct_p`` selects the rows whose pressure is corrected (not the
     free surface, whose p = 0 is a boundary condition).  Returns (du, dp) for the owned rows.
-    Off by default (``physics.shifting_correction``): measured on the box-baffle case it
-    made the velocity and pressure noise worse, not better (scheme.py's docstring).
+    Off by default (``physics.shifting_correction``; docs/alternatives.md).
     """
     return _shift_correction(nb.x, u, p, nb.kind, nb.geo.lmat, dr, correct_p, *nb.csr, nb.geo.pairs[1])
 

@@ -6,9 +6,8 @@ MPIAIJ "diagonal" block (columns this rank owns, local numbers) and "off-diagona
 (global numbers), each row sorted by column, and handed to PETSc without a copy
 (``MatCreateMPIAIJWithSplitArrays``; ``MatCreateSeqAIJWithArrays`` on one rank): the
 preallocation is exact by construction, and no ``MatSetValues`` runs.  The arrays live as
-long as the matrix (petsc4py keeps a reference).  This replaced
-``MatMPIAIJSetPreallocationCSR``, which inserts the rows one by one into a second copy:
-about 1 ms of the 1.4 ms assembly of the seed's slosh case (README, 20 s table).
+long as the matrix (petsc4py keeps a reference), and no second copy is made
+(``MatMPIAIJSetPreallocationCSR`` would insert the rows one by one into one).
 
 Options follow the usual precedence: code defaults (CG + hypre BoomerAMG), then the
 case file's ``solver`` section, then anything on the command line (``-ksp_type``,
@@ -28,26 +27,18 @@ class SolverError(RuntimeError):
 
 
 # CG stops on the true residual, ||b - A x|| <= rtol ||b|| ("unpreconditioned" norm), not on
-# PETSc's default for CG, the preconditioned residual ||B (b - A x)||.  With a reused
-# preconditioner the two can part company: a BoomerAMG hierarchy built for an earlier step's
-# matrix gave a preconditioned initial residual of 6e12 for ||b|| = 1.2e4, that norm fell
-# by 1e-8 in a single iteration, and CG reported convergence
-# with a true relative residual of 0.28 and a pressure 920 Pa off (rho g h = 2943 Pa): one
-# such step in 30 systems of the slosh case recorded at t = 12 s from a run of the commit
-# before this choice, and replayed.  On the true residual that replay was accurate to 1e-5
-# Pa, and bench/ppe_replay.py's own replays are 8-13 % faster (regression test in
-# tests/test_bench.py).  Set only for CG (GMRES with left preconditioning, say,
-# cannot use this norm).
+# PETSc's default for CG, the preconditioned residual ||B (b - A x)||: with a reused (stale)
+# preconditioner the two part company, and the preconditioned one can report convergence
+# far from the solution (docs/alternatives.md; regression test in tests/test_bench.py).
+# Set only for CG (GMRES with left preconditioning, say, cannot use this norm).
 CODE_DEFAULTS = {"ksp_type": "cg", "pc_type": "hypre", "pc_hypre_type": "boomeramg"}
 CG_DEFAULTS = {"ksp_norm_type": "unpreconditioned"}
 
 # BoomerAMG itself runs with PETSc's and hypre's defaults (Falgout coarsening, classical
 # interpolation, hybrid symmetric Gauss-Seidel).  PMIS coarsening with extended+i
 # interpolation truncated to 4 entries a row (De Sterck, Yang & Heys 2006; De Sterck,
-# Falgout, Nolting & Yang 2008) was measured both ways and is a per-case choice: on the
-# 3162-particle slosh case it is 18 % cheaper in the violent phase (5 levels instead of 7,
-# operator complexity 1.33 instead of 1.73; bench/ppe_replay.py), on the 158 000-particle
-# standing wave it is 44-61 % dearer (bench/solvers.py).  The sloshing case files set it in
+# Falgout, Nolting & Yang 2008) pays on small 2D cases and not on large ones
+# (docs/alternatives.md), so it is a per-case choice: the sloshing case files set it in
 # solver.petsc_options.
 
 

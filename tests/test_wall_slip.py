@@ -21,7 +21,9 @@ DX, H = 0.01, 0.012
 
 
 def stokes_first_problem(no_slip, nu=1e-3, dt=0.004, t_end=0.6, U=1.0, nx=40, nz=30, layers=3):
-    """Fluid u at t_end on z > 0 of a periodic-in-x lattice: (z, u_x, u_z)."""
+    """Fluid u at t_end on z > 0 of a periodic-in-x lattice: (z, u_x, u_z).  ``no_slip``:
+    True / False for physics.wall_slip no_slip / free_slip; None gives the wall particles
+    their own velocity (0), the rule that the mirror replaced."""
     xs = (np.arange(nx) + 0.5) * DX
     zs = np.concatenate([(np.arange(nz) + 0.5) * DX, -(np.arange(layers) + 0.5) * DX])
     x = np.stack([a.ravel() for a in np.meshgrid(xs, zs, indexing="ij")], 1)
@@ -41,8 +43,9 @@ def stokes_first_problem(no_slip, nu=1e-3, dt=0.004, t_end=0.6, U=1.0, nx=40, nz
     u[n:] = u[src]
     for _ in range(round(t_end / dt)):
         uv = u.copy()
-        uv[:n] = op.wall_viscous_velocity(nb, u, no_slip)
-        uv[n:] = uv[src]
+        if no_slip is not None:
+            uv[:n] = op.wall_viscous_velocity(nb, u, no_slip)
+            uv[n:] = uv[src]
         acc = op.viscous_acceleration(nb, uv, nu)
         u[:n][fluid] += dt * acc[fluid]
         u[n:] = u[src]
@@ -55,10 +58,12 @@ def test_no_slip_wall_matches_stokes_first_problem():
     exact = U * erf(z / (2 * math.sqrt(nu * t)))        # boundary layer 2 sqrt(nu t) = 4.9 dx
     # the wall's drag reached the fluid: the first row is slowed to well below U ...
     assert ux[z < DX].max() < 0.2 * U
-    # ... and the profile is the theory's to 3 % of U (a wall at u = 0 on its particles,
-    # which puts the no-slip plane behind the face, is 12 % off here)
+    # ... and the profile is the theory's to 3 % of U
     assert np.abs(ux - exact).max() < 0.03 * U
     assert np.abs(uz).max() < 1e-12
+    # the check can fail: wall particles at u = 0 put the no-slip plane behind the face
+    z0, ux0, _ = stokes_first_problem(None, nu=nu, t_end=t, U=U)
+    assert np.abs(ux0 - U * erf(z0 / (2 * math.sqrt(nu * t)))).max() > 0.08 * U
 
 
 def test_free_slip_wall_exerts_no_shear():
