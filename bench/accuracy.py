@@ -44,7 +44,10 @@ DATA = os.path.join(ROOT, "bench", "data", "dambreak2d_martin_moyce1952_front.cs
 # the time shift for the experiment's gate removal that the data file's header quotes (the
 # Lethe dam-break-2d example shifts the simulation by +0.175 in T); not fitted here
 GATE_SHIFT_T = 0.175
-ERROR_KEYS = ("pressure_rms", "period", "damping_excess", "front_rms", "front_rms_gate_shift")
+ERROR_KEYS = ("pressure_rms", "period", "damping_excess", "front_rms", "front_rms_gate_shift", "front_speed_excess")
+# the late front speed dZ/dT is fitted over this range of T, where the surge runs at a steady
+# speed in the experiment (Ritter's inviscid solution: dZ/dT = 2)
+FRONT_SPEED_T = (2.0, 3.0)
 ZETA_LAMINAR = -math.log(0.95) / 20 / (2 * math.pi)   # 5 % amplitude loss in 20 periods
 
 
@@ -61,6 +64,8 @@ def mpirun(ranks, *args):
 
 
 def run_case(case, out, overrides, ranks):
+    """Run a case file (a name in cases/, or a path) on ``ranks`` ranks into ``out``; return
+    its summary.json, or a stand-in with ``status: aborted: ...`` when it wrote none."""
     cmd = mpirun(ranks, "-m", "sph_petsc", os.path.join(ROOT, "cases", case), "--out", out, "--quiet")
     for o in overrides:
         cmd += ["--set", o]
@@ -131,7 +136,12 @@ def err_dam_break(out, dx, smoke):
     # the experiment's gate delay, as the data file's header quotes it from the literature
     ms = ref[:, 0] <= ts[-1] + GATE_SHIFT_T + 1e-9
     z_shift = np.interp(ref[ms, 0] - GATE_SHIFT_T, ts, zs)
+    def speed(t, z):
+        k = (t >= FRONT_SPEED_T[0]) & (t <= FRONT_SPEED_T[1])
+        return float(np.polyfit(t[k], z[k], 1)[0]) if k.sum() >= 2 else float("nan")
+    v_sim, v_exp = speed(ts, zs), speed(ref[:, 0], ref[:, 1])
     return {"front_rms": float(np.sqrt(np.mean((z_sim - ref[m, 1]) ** 2))),
+            "front_speed": v_sim, "front_speed_exp": v_exp, "front_speed_excess": v_sim / v_exp - 1.0,
             "front_rms_gate_shift": float(np.sqrt(np.mean((z_shift - ref[ms, 1]) ** 2))), "T_max": float(ts[-1]),
             "front_T": ts.tolist(), "front_Z": zs.tolist()}
 
@@ -146,7 +156,7 @@ LADDERS = {
         overrides=lambda dx, smoke: [f"particles.spacing={dx}", f"time.t_end={0.2 if smoke else 5.57}",
                                      "time.output_interval=0", "output.snapshots=false"]),
     "dam_break": dict(
-        case="dam_break_2d.yaml", levels=[0.02, 0.01, 0.005, 0.0025], error=err_dam_break, key="front_rms",
+        case="dam_break_2d.yaml", levels=[0.01, 0.005, 0.0025, 0.00125], error=err_dam_break, key="front_rms",
         overrides=lambda dx, smoke: [f"particles.spacing={dx}", "time.dt=auto",
                                      f"time.t_end={0.08 if smoke else 0.22}", "time.output_interval=0.005"]),
 }
@@ -166,6 +176,9 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
     ap.add_argument("--only", nargs="+", choices=list(LADDERS))
     ap.add_argument("--smoke", action="store_true", help="2 coarse levels, short runs (CI)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a case override for every run of the ladder (e.g. physics.wall_slip=free_slip)")
+    ap.add_argument("--name", default="accuracy", help="file name of the results (OUT/NAME.md, .json, .png)")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     rows, raw = [], {}
@@ -177,13 +190,14 @@ def main():
             res = []
             for dx in levels:
                 out = os.path.join(tmp, f"{name}_{dx}")
-                s = run_case(lad["case"], out, lad["overrides"](dx, args.smoke), args.ranks)
+                s = run_case(lad["case"], out, lad["overrides"](dx, args.smoke) + args.set, args.ranks)
                 err = lad["error"](out, dx, args.smoke) if s["status"] == "ok" else {lad["key"]: float("nan")}
                 res.append({"dx": dx, "particles": s["n_fluid"] + s["n_wall"], "steps": s["steps"],
                             "wall_seconds": s["wall_seconds"], "status": s["status"], **err})
                 print(f"{name} dx={dx}: {res[-1]}", flush=True)
             raw[name] = res
-    lines = [f"Accuracy ladder on {args.ranks} ranks{' (smoke)' if args.smoke else ''}; "
+    lines = [f"Accuracy ladder on {args.ranks} ranks{' (smoke)' if args.smoke else ''}"
+             f"{', with ' + ' '.join(args.set) if args.set else ''}; "
              "order p: error ~ dx^p between successive levels, and over the ladder (least squares).", "",
              "| case | error | dx [m] | particles | steps | wall [s] | error value | p (successive) | p (ladder) |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -198,7 +212,7 @@ def main():
                 note = "" if r["status"] == "ok" else f" ({r['status'][:40]})"
                 lines.append(f"| {name} | {key} | {r['dx']} | {r['particles']} | {r['steps']} | "
                              f"{r['wall_seconds']:.1f} | {errs[k]:.3e}{note} | {p} | {p_all:.2f} |")
-    write_results(args.out, "accuracy", "\n".join(lines), raw)
+    write_results(args.out, args.name, "\n".join(lines), raw)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -215,7 +229,7 @@ def main():
     ax.set_title("error against wall time")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(args.out, "accuracy.png"), dpi=120)
+    fig.savefig(os.path.join(args.out, f"{args.name}.png"), dpi=120)
     if "dam_break" in raw:   # the surge fronts against the experiment
         ref = np.array([r for r in np.loadtxt(DATA, delimiter=",", comments="#", dtype=str) if r[0] != "T"],
                        dtype=float)
@@ -229,8 +243,8 @@ def main():
         ax.set_title("2D dam break, surge front (no time shift)")
         ax.legend(fontsize=8)
         fig.tight_layout()
-        fig.savefig(os.path.join(args.out, "dam_break_front.png"), dpi=120)
-    print(os.path.join(args.out, "accuracy.md"))
+        fig.savefig(os.path.join(args.out, f"{args.name}_front.png"), dpi=120)
+    print(os.path.join(args.out, f"{args.name}.md"))
 
 
 if __name__ == "__main__":

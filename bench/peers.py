@@ -43,7 +43,7 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import DATA, mpi_env, mpirun, write_results  # noqa: E402
+from accuracy import DATA, run_case, write_results  # noqa: E402
 from sph_petsc.config import load_case  # noqa: E402
 from sph_petsc.probes import surge_front  # noqa: E402
 
@@ -167,15 +167,9 @@ def run_ours(case_file, overrides, ranks, tmp, dx):
     from sph_petsc.output import read_snapshot
     import glob
     out = os.path.join(tmp, "ours")
-    cmd = mpirun(ranks, "-m", "sph_petsc", case_file, "--out", out, "--quiet")
-    for o in overrides:
-        cmd += ["--set", o]
-    proc = subprocess.run(cmd, env=mpi_env(), cwd=ROOT, capture_output=True, text=True)
-    path = os.path.join(out, "summary.json")
-    if not os.path.exists(path):
-        return {"status": f"aborted: {proc.stderr.strip()[-200:]}"}
-    with open(path) as fh:
-        s = json.load(fh)
+    s = run_case(case_file, out, overrides, ranks)
+    if s["status"].startswith("aborted"):
+        return {"status": s["status"]}
     ts, fronts = [], []
     for f in sorted(glob.glob(os.path.join(out, "snapshots", "snap_*.h5"))):
         d = read_snapshot(f)
