@@ -85,7 +85,9 @@ class SMACScheme:
         self.consistent = phys.projection == "consistent"
         self.n0 = boundary.full_lattice_density(self.dim, self.dx, k.h, k.alpha)
         self.neighbours = NeighbourSearch(k.support)
-        self.solid_contacts = 0
+        # how often each guard acted, in particle-steps (summary.json): solid-face
+        # constraint, wall-contact guard (on u_{n+1}), fluid-fluid collision
+        self.guard_counts = {"solid_contacts": 0, "wall_contacts": 0, "fluid_collisions": 0}
         # with a reused preconditioner the PPE keeps one row per owned particle, so that its
         # size changes only when particles migrate (see operators.ppe_rows)
         self.full_layout = case.solver.pc_reuse > 0
@@ -222,9 +224,11 @@ class SMACScheme:
                 self.decomp.update_ghosts(u_star)
         with self.phases("operators"):
             if phys.fluid_contact > 0:
-                u_new += op.fluid_contact(nb, u_star, phys.fluid_contact * dx, phys.restitution)
+                du = op.fluid_contact(nb, u_star, phys.fluid_contact * dx, phys.restitution)
+                u_new += du
+                self.guard_counts["fluid_collisions"] += int(np.count_nonzero(np.any(du != 0.0, axis=1)))
             if phys.wall_contact > 0:
-                op.wall_contact(nb, u_new, phys.wall_contact * dx)
+                self.guard_counts["wall_contacts"] += op.wall_contact(nb, u_new, phys.wall_contact * dx)
 
     def shift(self, nb, code, u_new, dt):
         phys = self.case.physics
@@ -258,7 +262,7 @@ class SMACScheme:
             if dr is not None:
                 parts.x += dr
             if self.case.physics.solid_gap > 0:
-                self.solid_contacts += boundary.keep_out_of_solids(self.case, parts.x, parts.u, fluid,
+                self.guard_counts["solid_contacts"] += boundary.keep_out_of_solids(self.case, parts.x, parts.u, fluid,
                                                                    self.case.physics.solid_gap * self.dx)
         return parts
 
@@ -315,10 +319,10 @@ class SMACScheme:
             def update_ghosts(self, *fields):
                 pass
 
-        saved = (self.ppe, self.phases, self.decomp, self.solid_contacts)
+        saved = (self.ppe, self.phases, self.decomp, dict(self.guard_counts))
         try:
             self.ppe, self.phases, self.decomp = _NoSolve(), (lambda name: nullcontext()), _NoHalo()
             self.step(deepcopy(parts), 0.0, 1e-3)
         finally:
-            self.ppe, self.phases, self.decomp, self.solid_contacts = saved
+            self.ppe, self.phases, self.decomp, self.guard_counts = saved
         self.comm.Barrier()

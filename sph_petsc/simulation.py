@@ -232,7 +232,7 @@ class Simulation:
             # every fluid particle is accounted for: n_fluid = n_fluid_final + n_spilled
             "n_spilled": self.n_spilled, "n_wall_final": self.comm.allreduce(
                 int((self.parts.kind[:self.parts.n_owned] != FLUID).sum()), op=MPI.SUM),
-            "solid_contacts": self.comm.allreduce(self.scheme.solid_contacts, op=MPI.SUM),
+            **{k: self.comm.allreduce(v, op=MPI.SUM) for k, v in self.scheme.guard_counts.items()},
             "max_wall_elevation_left": float(max_elev[0]), "max_wall_elevation_right": float(max_elev[1]),
             "rebalances": self.decomp.n_rebalance,
             "migrations": self.decomp.n_migrations,

@@ -1,0 +1,88 @@
+"""Each guard of the scheme switched off in turn, and its Δt-consistency, on the impact cases.
+
+    .venv/bin/python bench/guards.py [--ranks 2] [--only NAME ...] [--out bench/results]
+
+The guards (``sph_petsc.operators.fluid_contact``, ``operators.wall_contact`` (which also
+limits the shift), ``boundary.keep_out_of_solids``) act where the PPE cannot: between
+free-surface particles, which carry p = 0, and at walls that a particle reaches within one
+step.  For each case below this runs
+
+* the defaults at ``time.cfl`` = 0.25 and at 0.125 (half the step): a guard is
+  Δt-consistent when it acts per event, not per step, i.e. when its count per simulated
+  second (``summary.json``: ``fluid_collisions``, ``wall_contacts``, ``solid_contacts``)
+  does not double when the step halves, and the case's result does not change;
+* each guard off (``physics.fluid_contact=0``, ``physics.wall_contact=0``,
+  ``physics.solid_gap=0``), at the default step.
+
+It reports whether the run completed (and where it stopped), the fluid left in the tank and
+spilled over the rim, the largest speed, the guard counts per simulated second and, for the
+Martin & Moyce case, the front error (``bench/accuracy.py``'s ``err_dam_break``).  Writes
+OUT/guards.md and .json.
+"""
+
+import argparse
+import os
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+sys.path.insert(0, ROOT)
+from accuracy import err_dam_break, run_case, write_results  # noqa: E402
+
+CASES = {
+    "dam_break_2d": dict(file="dam_break_2d.yaml", overrides=["time.output_interval=0.005", "time.t_end=0.22"],
+                         front_dx=0.005),
+    "dam_break_2d_pysph": dict(file="dam_break_2d_pysph.yaml", overrides=["output.snapshots=false"]),
+    "dam_break_3d": dict(file="dam_break_3d.yaml", overrides=["time.t_end=1.5", "output.snapshots=false"]),
+}
+VARIANTS = {
+    "defaults": [],
+    "half step (cfl 0.125)": ["time.cfl=0.125"],
+    "no fluid collision": ["physics.fluid_contact=0"],
+    "no wall contact": ["physics.wall_contact=0"],
+    "no solid gap": ["physics.solid_gap=0"],
+}
+COUNTS = ("fluid_collisions", "wall_contacts", "solid_contacts")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--only", nargs="+", choices=list(CASES))
+    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    res = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, c in CASES.items():
+            if args.only and name not in args.only:
+                continue
+            for var, ov in VARIANTS.items():
+                out = os.path.join(tmp, f"{name}_{len(res)}")
+                s = run_case(c["file"], out, c["overrides"] + ov, args.ranks)
+                r = {"case": name, "variant": var, "status": s["status"], "t_final": s.get("t_final", float("nan")),
+                     "steps": s["steps"], "wall_seconds": s["wall_seconds"], "dt_mean": s.get("dt_mean", float("nan")),
+                     "n_fluid": s["n_fluid"], "n_fluid_final": s.get("n_fluid_final", 0),
+                     "n_spilled": s.get("n_spilled", 0), "max_speed": s.get("max_speed", float("nan"))}
+                t = max(r["t_final"], 1e-12)
+                for k in COUNTS:
+                    r[k + "_per_s"] = s.get(k, 0) / t
+                if "front_dx" in c and s["status"] == "ok":
+                    r["front_rms"] = err_dam_break(out, c["front_dx"], False)["front_rms"]
+                print(r, flush=True)
+                res.append(r)
+    lines = [f"Guards off one at a time, and the step halved, on {args.ranks} rank(s) (bench/guards.py).", "",
+             "| case | variant | status | t reached [s] | steps | mean dt [s] | fluid left / spilled | max speed [m/s] "
+             "| collisions /s | wall contacts /s | solid contacts /s | front RMS (Z) | wall [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in res:
+        front = f"{r['front_rms']:.3f}" if "front_rms" in r else ""
+        lines.append(f"| {r['case']} | {r['variant']} | {r['status'][:60]} | {r['t_final']:.3f} | {r['steps']} | "
+                     f"{r['dt_mean']:.2e} | {r['n_fluid_final']} / {r['n_spilled']} | {r['max_speed']:.2f} | "
+                     + " | ".join(f"{r[k + '_per_s']:.0f}" for k in COUNTS) + f" | {front} | {r['wall_seconds']:.0f} |")
+    write_results(args.out, "guards", "\n".join(lines), res)
+
+
+if __name__ == "__main__":
+    main()
