@@ -16,17 +16,14 @@ Scenes, built from our case files so that both codes see the same geometry, spac
   front error = RMS of Z - Z_exp against ``bench/data/dambreak2d_martin_moyce1952_front.csv``,
   with the same front definition for both codes (``sph_petsc.probes.surge_front``: the far
   edge of the furthest column at least 2 dx deep);
-  **not yet a valid comparison**: in SPlisHSPlasH's ``sim2D`` mode this scene's water
-  spreads over the whole tank within 5 ms and the run takes 754 s for 0.25 s (800
-  particles), so the 2D boundary set-up here is wrong; ``--scenes 2d`` runs it anyway, and
-  the default is ``3d`` only;
 * ``3d``: ``cases/dam_break_3d.yaml`` (SPHERIC Test 2 at 4 cm, the box obstacle), to
   ``--t3d`` seconds.
 
 sph_petsc runs on 2 MPI ranks with ``time.dt: auto``; the two codes run one after the
 other, never at once.  The measure is wall time per simulated second of the time loop
-(our ``wall_seconds``: after start-up and JIT warm-up; the peer's ``runSimulation``: after
-its scene set-up and volume maps), and the ratio ours / peer.  Prints a markdown table and
+(our ``wall_seconds``: after start-up and JIT warm-up; the peer's: from its first time step
+to its last, which leaves out its scene set-up and the volume maps that it builds lazily
+inside ``runSimulation``, 42 s for the 2D scene at 5 mm), and the ratio ours / peer.  Prints a markdown table and
 writes ``OUT/peers.md`` and ``OUT/peers.json``.
 """
 
@@ -64,7 +61,7 @@ import pysplishsplash as sph
 scene, out, every = sys.argv[1], sys.argv[2], float(sys.argv[3])
 base = sph.Exec.SimulatorBase()
 base.init(useGui=False, sceneFile=scene, outputDir=out + "/peer_out")
-state = {"steps": 0, "next": 0.0, "t": [], "x": []}
+state = {"steps": 0, "next": 0.0, "t": [], "x": [], "first": None, "last": None}
 def sample():
     fm = sph.Simulation.getCurrent().getFluidModel(0)
     n = fm.numActiveParticles()
@@ -72,6 +69,10 @@ def sample():
 def cb():
     state["steps"] += 1
     t = sph.TimeManager.getCurrent().getTime()
+    now = (time.perf_counter(), t)
+    if state["first"] is None:   # the volume maps are built lazily, before the first step
+        state["first"] = now
+    state["last"] = now
     if every > 0 and t >= state["next"]:
         state["t"].append(t)
         sample()
@@ -82,7 +83,9 @@ t0 = time.perf_counter()
 base.runSimulation()
 wall = time.perf_counter() - t0
 fm = sph.Simulation.getCurrent().getFluidModel(0)
-res = {"wall_seconds": wall, "t_final": sph.TimeManager.getCurrent().getTime(), "steps": state["steps"],
+(w0, t0s), (w1, t1s) = state["first"], state["last"]
+res = {"wall_seconds": w1 - w0, "sim_span": t1s - t0s, "setup_seconds": w0 - t0, "run_seconds": wall,
+       "t_final": sph.TimeManager.getCurrent().getTime(), "steps": state["steps"],
        "n_fluid": fm.numActiveParticles(), "front_t": state["t"], "samples": state["x"]}
 json.dump(res, open(out + "/peer.json", "w"))
 base.cleanup()
@@ -112,13 +115,25 @@ def peer_scene(case, t_end, path_obj):
         lo3 = [lo[0], lo[-1], lo[1] if dim == 3 else -depth]
         hi3 = [hi[0], hi[-1], hi[1] if dim == 3 else depth]
         return [0.5 * (a + b) for a, b in zip(lo3, hi3)], [b - a for a, b in zip(lo3, hi3)]
-    res = lambda s: [max(10, int(math.ceil(v / dx))) for v in s]
-    t_c, t_s = box([0.0] * dim, size, depth=L)   # 2D: no z faces near the plane
+    # volume maps at one cell per spacing; in 2D the map's z resolution is the peer's own 2D
+    # example's (DamBreakModel_2D.json: 20), the plane being z = 0
+    res = lambda s: [max(10, int(math.ceil(v / dx))) for v in s[:2]] + \
+        ([max(10, int(math.ceil(s[2] / dx)))] if dim == 3 else [20])
+    # SPlisHSPlasH's volume-map boundary holds the fluid about one spacing from its faces (its
+    # own examples start the water 1.5 spacings away); our lattice starts half a spacing from
+    # the face, and in the peer that squeezes the first layer: the 2D column blew up in the
+    # first steps and the 3D run crawled at 0.35 ms steps.  So the peer's solid faces are set
+    # half a spacing back from ours (tank walls out, structures in), and both codes hold the
+    # same particles, each at its own rest distance from the walls.
+    g = 0.5 * dx
+    t_c, t_s = box([-g] * dim, [v + g for v in size], depth=L)   # 2D: no z faces near the plane
     bodies = [{"geometryFile": path_obj, "translation": t_c, "scale": t_s, "isDynamic": False, "isWall": True,
                "mapInvert": True, "mapThickness": 0.0, "mapResolution": res(t_s)}]
     for st in case.structures:
         if st.type == "box":
-            c, s = box(st.lo, st.hi, depth=L)
+            lo = [a + g if a > 0.0 else a for a in st.lo]   # a face on the floor stays on it
+            hi = [b - g for b in st.hi]
+            c, s = box(lo, hi, depth=L)
             bodies.append({"geometryFile": path_obj, "translation": c, "scale": s, "isDynamic": False,
                            "isWall": False, "mapThickness": 0.0, "mapResolution": res(s)})
     length = case.fill.length or L
@@ -127,13 +142,19 @@ def peer_scene(case, t_end, path_obj):
     f_lo, f_hi = box([0.0] * dim, [length] + ([W] if dim == 3 else []) + [case.fill.depth], depth=0.5 * L)
     start = [c - 0.5 * s - 0.5 * dx for c, s in zip(f_lo, f_hi)]
     end = [c + 0.5 * s + 0.5 * dx for c, s in zip(f_lo, f_hi)]
+    # solver settings: the peer's own dam-break examples (data/Scenes/DamBreakModel.json and
+    # DamBreakModel_2D.json of 2.19.0): CFL factor 1, steps of at most 5 ms, DFSPH density
+    # error 0.05 % (3D) / 0.1 % (2D) and divergence error 0.1 %.  Since 2.x the solver and
+    # viscosity parameters live in their namespaces ("DFSPH", "Standard viscosity"); at the
+    # top level they are ignored silently.
     return {"Configuration": {"particleRadius": 0.5 * dx, "sim2D": dim == 2, "simulationMethod": 4,
-                              "gravitation": [0.0, -case.fluid.gravity, 0.0], "cflMethod": 1, "cflFactor": 0.5,
-                              "cflMaxTimeStepSize": 0.005, "maxIterations": 100, "maxError": 0.01,
-                              "maxIterationsV": 100, "maxErrorV": 0.1, "enableDivergenceSolver": True,
-                              "boundaryHandlingMethod": 2, "stopAt": t_end},
+                              "gravitation": [0.0, -case.fluid.gravity, 0.0], "cflMethod": 1, "cflFactor": 1,
+                              "cflMaxTimeStepSize": 0.005, "boundaryHandlingMethod": 2, "stopAt": t_end,
+                              "DFSPH": {"minIterations": 2, "maxIterations": 100,
+                                        "maxError": 0.05 if dim == 3 else 0.1, "maxIterationsV": 100,
+                                        "maxErrorV": 0.1, "enableDivergenceSolver": True}},
             "Materials": [{"id": "Fluid", "density0": case.fluid.density, "viscosityMethod": 1,
-                           "viscosity": case.fluid.viscosity}],
+                           "Standard viscosity": {"viscosity": case.fluid.viscosity}}],
             "RigidBodies": bodies,
             "FluidBlocks": [{"id": "Fluid", "denseMode": 0, "start": start, "end": end, "translation": [0.0, 0.0, 0.0],
                              "scale": [1.0, 1.0, 1.0]}]}
@@ -189,7 +210,7 @@ def front_error(ts, fronts, a=0.1, g=9.81):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenes", nargs="+", default=["3d"], choices=["2d", "3d"])
+    ap.add_argument("--scenes", nargs="+", default=["2d", "3d"], choices=["2d", "3d"])
     ap.add_argument("--dx2d", type=float, default=0.005)
     ap.add_argument("--t2d", type=float, default=0.25)
     ap.add_argument("--t3d", type=float, default=0.6)
@@ -213,7 +234,9 @@ def main():
         res = {"ours": ours, "peer": peer}
         for who, r in res.items():
             if r["status"] == "ok" and r.get("t_final"):
-                r["wall_per_sim_second"] = r["wall_seconds"] / r["t_final"]
+                # the peer's time loop is timed from its first step to its last (its volume
+                # maps, built lazily before the first step, are set-up, like our warm-up)
+                r["wall_per_sim_second"] = r["wall_seconds"] / r.get("sim_span", r["t_final"])
                 if scene == "2d" and r["fronts"]:
                     r["front_rms"] = front_error(r["front_t"], r["fronts"])
         ratio = ours.get("wall_per_sim_second", float("nan")) / peer.get("wall_per_sim_second", float("nan")) \
