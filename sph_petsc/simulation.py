@@ -93,11 +93,12 @@ class Simulation:
     def _check(self, local_speed):
         """Global max speed and whether any fluid particle is outside the tank (collective)."""
         n = self.parts.n_owned
-        x = self.parts.x[:n][self.parts.kind[:n] == FLUID]
+        fluid = self.parts.kind[:n] == FLUID
+        x = self.parts.x[:n][fluid]
         bad = np.any(~np.isfinite(x), axis=1) | np.any(x < self.box_lo, axis=1) | np.any(x > self.box_hi, axis=1)
         out = bool(bad.any())
         if out:   # name the particle: where it is and how fast it goes (rank-aware log)
-            u = self.parts.u[:n][self.parts.kind[:n] == FLUID]
+            u = self.parts.u[:n][fluid]
             k = int(np.argmax(bad))
             log.error("fluid particle outside the tank at x = %s, u = %s m/s", np.round(x[k], 4).tolist(),
                       np.round(u[k], 3).tolist())
