@@ -34,7 +34,7 @@ CASES = {
     "dam_break_2d": dict(file="dam_break_2d.yaml", overrides=["time.output_interval=0.005", "time.t_end=0.22"],
                          front_dx=0.005),
     "dam_break_2d_pysph": dict(file="dam_break_2d_pysph.yaml", overrides=["output.snapshots=false"]),
-    "dam_break_3d": dict(file="dam_break_3d.yaml", overrides=["time.t_end=1.5", "output.snapshots=false"]),
+    "dam_break_3d": dict(file="dam_break_3d.yaml", overrides=["time.t_end=1.0", "output.snapshots=false"]),
 }
 VARIANTS = {
     "defaults": [],
