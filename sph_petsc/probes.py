@@ -173,10 +173,9 @@ class Gauges:
 class WallElevation(Gauges):
     """Free-surface elevation above still water at the two end walls: the wave gauges of
     :class:`Gauges` on the first fluid column, x = dx/2 and x = L - dx/2 (mid-width in 3D),
-    or at ``probes.wall_gauges`` (the face of a structure mounted on the end wall).
-
-    (Until 2026-12 this was the top of the highest fluid particle within 2 dx of the wall,
-    which spray climbing the wall inflated; the gauge ignores spray above the water.)
+    or at ``probes.wall_gauges`` (the face of a structure mounted on the end wall).  A
+    gauge reads the water column, not the highest particle near the wall, so spray climbing
+    the wall above the water does not count.
     """
 
     def __init__(self, case):
