@@ -103,6 +103,26 @@ def test_dam_break_survives_the_wall_impact(tmp_path):
         inside += int(np.sum((x[:, 0] < 0) | (x[:, 0] > L) | (x[:, 1] < 0)))
     assert max(fronts) >= L - 1e-9   # the surge reached the far wall
     assert inside == 0
+    # the guards were in force, and summary.json counts them
+    assert s["fluid_collisions"] > 0 and s["wall_contacts"] > 0 and s["solid_contacts"] >= 0
+
+
+def test_guards_switched_off_never_act(tmp_path):
+    """With the three guards off (physics.fluid_contact, wall_contact, solid_gap = 0) their
+    counts in summary.json are zero: the settings are honoured (bench/guards.py relies on it).
+    The run's outcome is not asserted: with all three off at once this column stopped at
+    0.082 s, a particle through a wall (docs/violent-flows.md), and it writes its summary
+    either way."""
+    out = tmp_path / "db"
+    proc = run_cli([os.path.join(CASES, "dam_break_2d.yaml"), "--out", str(out), "--quiet",
+                    "--set", "particles.spacing=0.01", "--set", "time.t_end=0.1", "--set", "output.snapshots=false",
+                    "--set", "physics.fluid_contact=0", "--set", "physics.wall_contact=0",
+                    "--set", "physics.solid_gap=0"])
+    assert proc.returncode in (0, 3), proc.stderr[-2000:]   # 3: the run stopped (a physics failure)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["steps"] > 10
+    assert (s["fluid_collisions"], s["wall_contacts"], s["solid_contacts"]) == (0, 0, 0)
+    assert s["config"]["physics"]["fluid_contact"] == 0
 
 
 def test_keep_out_of_solids_projects_to_the_faces():
