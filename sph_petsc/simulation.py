@@ -163,7 +163,7 @@ class Simulation:
             with self.phases("output"):
                 if "elevation" in names:
                     e = self.elevation.measure(comm, self.parts)
-                    max_elev = np.maximum(max_elev, e)
+                    max_elev = np.fmax(max_elev, e)   # a dry gauge (nan) does not erase the maximum
                     elev.add(t, *e)
                 if probes and "probes" in names:
                     probes.add(t, *self.gauges.measure(comm, self.parts))
@@ -234,7 +234,9 @@ class Simulation:
             "n_spilled": self.n_spilled, "n_wall_final": self.comm.allreduce(
                 int((self.parts.kind[:self.parts.n_owned] != FLUID).sum()), op=MPI.SUM),
             **{k: self.comm.allreduce(v, op=MPI.SUM) for k, v in self.scheme.guard_counts.items()},
-            "max_wall_elevation_left": float(max_elev[0]), "max_wall_elevation_right": float(max_elev[1]),
+            # nan: the gauge was dry at every sample
+            **{f"max_wall_elevation_{side}": float(v) if np.isfinite(v) else float("nan")
+               for side, v in zip(("left", "right"), max_elev)},
             "rebalances": self.decomp.n_rebalance,
             "migrations": self.decomp.n_migrations,
             "ppe_setups": self.ppe.setups,
@@ -251,6 +253,7 @@ class Simulation:
             raise error
         log.info("done: %d steps in %.1f s (%.2f ms/step), PPE its mean %.1f max %d, max rise L %.4f R %.4f m",
                  step, wall, 1e3 * summary["seconds_per_step"], summary["ppe_iterations_mean"],
-                 summary["ppe_iterations_max"], max_elev[0], max_elev[1])
+                 summary["ppe_iterations_max"], summary["max_wall_elevation_left"],
+                 summary["max_wall_elevation_right"])
         self.ppe.destroy()
         return summary

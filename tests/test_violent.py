@@ -105,6 +105,8 @@ def test_dam_break_survives_the_wall_impact(tmp_path):
     assert inside == 0
     # the guards were in force, and summary.json counts them
     assert s["fluid_collisions"] > 0 and s["wall_contacts"] > 0 and s["solid_contacts"] >= 0
+    # the far wall's gauge is dry until the surge arrives: its maximum is still a number
+    assert np.isfinite(s["max_wall_elevation_right"]) and s["max_wall_elevation_right"] > -0.2
 
 
 def test_guards_switched_off_never_act(tmp_path):
