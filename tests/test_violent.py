@@ -70,11 +70,11 @@ def test_velocity_noise_does_not_grow_as_dt_shrinks(tmp_path_factory):
 
 
 @pytest.mark.serial_only
-@pytest.mark.xfail(strict=True, reason="known miss (docs/dt-convergence.md): the fluid-fluid collision's "
-                   "per-step impulses leave a divergence that the next PPE removes with p ~ 1/dt; without "
-                   "the collision the pressure RMS is dt-independent, but the run blows up at 5e-4 s")
 def test_pressure_rms_does_not_grow_as_dt_shrinks(tmp_path_factory):
-    """Pressure RMS at 5e-4 s at most 1.5x that at 1e-3 s (box case, 2 s).  Measured 31 / 49 Pa."""
+    """Pressure RMS at 5e-4 s at most 1.5x that at 1e-3 s (box case, 2 s).  Measured 65.7 /
+    49.5 Pa with the no-slip wall mirror (physics.wall_slip); before it, 31 / 49 Pa, which this
+    bound rejected (then a strict expected failure).  The single-instant pressure at 5 s still
+    misses the issue's 1.1x rule (docs/dt-convergence.md)."""
     res = box_pair(tmp_path_factory)
     p1, p2 = res[1e-3][1], res[5e-4][1]
     assert p1 > 0
