@@ -109,6 +109,7 @@ def test_dam_break_survives_the_wall_impact(tmp_path):
     assert np.isfinite(s["max_wall_elevation_right"]) and s["max_wall_elevation_right"] > -0.2
 
 
+@pytest.mark.serial_only
 def test_guards_switched_off_never_act(tmp_path):
     """With the three guards off (physics.fluid_contact, wall_contact, solid_gap = 0) their
     counts in summary.json are zero: the settings are honoured (bench/guards.py relies on it).
