@@ -24,7 +24,9 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "bench"))
+sys.path.insert(0, ROOT)
 from accuracy import run_case, write_results  # noqa: E402
+from sph_petsc.plot import load_run  # noqa: E402
 
 STEPS = ("1e-3", "auto")
 RTOLS = ("1e-7", "1e-8", "1e-9")
@@ -32,7 +34,7 @@ RTOLS = ("1e-7", "1e-8", "1e-9")
 
 def rise(out, t_from):
     """Largest left and right wall elevations at t >= t_from, from wall_elevation.csv."""
-    d = np.loadtxt(os.path.join(out, "wall_elevation.csv"), delimiter=",", skiprows=1)
+    d = load_run(out)[1]
     k = d[:, 0] >= t_from - 1e-9
     return float(np.nanmax(d[k, 1])), float(np.nanmax(d[k, 2]))
 

@@ -7,7 +7,6 @@ from the side (x-z) and from above (x-y), and outlines the box structures of the
 """
 
 import argparse
-import glob
 import os
 import sys
 
@@ -17,6 +16,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 from sph_petsc.config import case_from_dict  # noqa: E402
 from sph_petsc.output import read_snapshot  # noqa: E402
+from sph_petsc.plot import load_run, snapshot_times  # noqa: E402
 
 
 def main():
@@ -25,27 +25,24 @@ def main():
     ap.add_argument("--times", type=float, nargs="+", required=True)
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
-    import json
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    with open(os.path.join(args.run, "summary.json")) as fh:
-        case = case_from_dict(json.load(fh)["config"])
-    files = sorted(glob.glob(os.path.join(args.run, "snapshots", "snap_*.h5")))
-    snaps = [read_snapshot(f) for f in files]
-    times = np.array([float(d["time"]) for d in snaps])
+    summary, _, _, files = load_run(args.run)
+    case = case_from_dict(summary["config"])
+    times = snapshot_times(files)
     L, W, H = case.tank.size
     fig, axes = plt.subplots(len(args.times), 2, figsize=(11, 1.9 * len(args.times)), squeeze=False,
-                             gridspec_kw={"width_ratios": [L / H * 0.6 / 0.6, L / W * 0.6 / 0.6]})
+                             gridspec_kw={"width_ratios": [L / H, L / W]})
     for row, t in zip(axes, args.times):
-        d = snaps[int(np.argmin(np.abs(times - t)))]
+        d = read_snapshot(files[int(np.argmin(np.abs(times - t)))])
         fluid = d["kind"] == 0
         x, speed = d["position"][fluid], np.linalg.norm(d["velocity"][fluid], axis=1)
         for ax, (a, b), (la, lb) in zip(row, [(0, 2), (0, 1)], [(L, H * 0.6), (L, W)]):
-            order = np.argsort(x[:, 3 - a - b]) if b == 2 else np.argsort(x[:, 2])
+            order = np.argsort(x[:, 3 - a - b])   # along the axis not drawn (y side-on, z from above)
             sc = ax.scatter(x[order, a], x[order, b], c=speed[order], s=1.0, cmap="viridis", vmin=0, vmax=4,
                             linewidths=0)
             for st in case.structures:

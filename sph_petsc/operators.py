@@ -272,11 +272,12 @@ def viscous_acceleration(nb, u, nu):
 def _wall_viscous_velocity(x, u, kind, n_rows, indptr, indices, wk, no_slip):
     dim = u.shape[1]
     out = u[:n_rows].copy()
+    acc = np.zeros(dim)
     for i in range(n_rows):
         if kind[i] == FLUID:
             continue
         s = 0.0
-        acc = np.zeros(dim)
+        acc[:] = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
             if kind[j] != FLUID:

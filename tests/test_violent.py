@@ -58,27 +58,21 @@ def box_pair(tmp_path_factory, projection="consistent"):
 
 
 @pytest.mark.serial_only
-def test_velocity_noise_does_not_grow_as_dt_shrinks(tmp_path_factory):
-    """Velocity noise at 5e-4 s at most 1.5x that at 1e-3 s (box case, 2 s).  With the seed's
-    increment form the noise at 2 s was 0.0089 m/s at 1e-3 and 0.026 m/s at 5e-4 (the latter
-    with the collision applied every second step, docs/dt-convergence.md's first table), a
-    ratio of 2.9 that this bound rejects."""
-    res = box_pair(tmp_path_factory)
-    n1, n2 = res[1e-3][0], res[5e-4][0]
-    assert n1 > 0
-    assert n2 <= 1.5 * n1, (n1, n2)
+@pytest.mark.parametrize("what, k", [("velocity noise", 0), ("pressure RMS", 1)])
+def test_noise_does_not_grow_as_dt_shrinks(tmp_path_factory, what, k):
+    """The velocity noise and the pressure RMS at 5e-4 s are each at most 1.5x their value at
+    1e-3 s (box case, 2 s).
 
-
-@pytest.mark.serial_only
-def test_pressure_rms_does_not_grow_as_dt_shrinks(tmp_path_factory):
-    """Pressure RMS at 5e-4 s at most 1.5x that at 1e-3 s (box case, 2 s).  Measured 65.7 /
-    49.5 Pa with the no-slip wall mirror (physics.wall_slip); before it, 31 / 49 Pa, which this
-    bound rejected (then a strict expected failure).  The single-instant pressure at 5 s still
+    Velocity noise: with the seed's increment form it was 0.0089 m/s at 1e-3 and 0.026 m/s at
+    5e-4 (the latter with the collision applied every second step, docs/dt-convergence.md's
+    first table), a ratio of 2.9 that this bound rejects.  Pressure RMS: measured 65.7 / 49.5 Pa
+    with the no-slip wall mirror (physics.wall_slip); before it, 31 / 49 Pa, which this bound
+    rejected (then a strict expected failure).  The single-instant pressure at 5 s still
     misses the issue's 1.1x rule (docs/dt-convergence.md)."""
     res = box_pair(tmp_path_factory)
-    p1, p2 = res[1e-3][1], res[5e-4][1]
-    assert p1 > 0
-    assert p2 <= 1.5 * p1, (p1, p2)
+    at_1e3, at_5e4 = res[1e-3][k], res[5e-4][k]
+    assert at_1e3 > 0
+    assert at_5e4 <= 1.5 * at_1e3, (what, at_1e3, at_5e4)
 
 
 @pytest.mark.serial_only

@@ -9,12 +9,15 @@ reads it, with three layers of wall particles below the face z = 0 and periodic 
 """
 
 import math
+import os
 
 import numpy as np
 import pytest
 from scipy.special import erf
 
+from conftest import CASES
 from sph_petsc import operators as op
+from sph_petsc.config import load_case
 from sph_petsc.neighbors import neighbour_lists
 
 DX, H = 0.01, 0.012
@@ -73,10 +76,8 @@ def test_free_slip_wall_exerts_no_shear():
 
 
 def test_wall_slip_is_read_from_the_case():
-    from sph_petsc.config import load_case
-    import os
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    case = load_case(os.path.join(root, "cases", "dam_break_2d.yaml"), ["physics.wall_slip=free_slip"])
+    case_file = os.path.join(CASES, "dam_break_2d.yaml")
+    case = load_case(case_file, ["physics.wall_slip=free_slip"])
     assert case.physics.wall_slip == "free_slip"
     with pytest.raises(Exception, match="wall_slip"):
-        load_case(os.path.join(root, "cases", "dam_break_2d.yaml"), ["physics.wall_slip=sticky"])
+        load_case(case_file, ["physics.wall_slip=sticky"])
