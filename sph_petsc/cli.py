@@ -1,11 +1,19 @@
-"""Command line: ``python -m sph_petsc CASE.yaml [--out DIR] [--set key=value ...] [PETSc options]``.
+"""Command line::
+
+    python -m sph_petsc CASE.yaml [--out DIR] [--set key=value ...] [--force] [PETSc options]
+    python -m sph_petsc --resume RUN_DIR [--set time.t_end=T] [PETSc options]
 
 This is the only module that initialises PETSc: the arguments argparse does not know are
-handed to ``petsc4py.init`` before anything imports ``petsc4py.PETSc``.
+handed to ``petsc4py.init`` before anything imports ``petsc4py.PETSc``.  Before anything
+is generated or written, the pre-flight checks (:mod:`sph_petsc.preflight`) refuse a
+case that the ranks' slabs cannot hold, that would not fit in memory (``--force``
+overrides), or whose PETSc options PETSc rejects.
 
-Exit codes: 0 success, 2 bad input (case file, ``--set``, unknown ``--option``), 3 a run
-that stopped on a collective error (PPE not converged, blow-up); any other failure on
-one rank aborts all ranks (``MPI_Abort``, code 1) so that no rank is left hanging.
+Exit codes: 0 success, 2 bad input (case file, ``--set``, unknown ``--option``, a failed
+pre-flight check: one line, nothing written), 3 a run that stopped on a collective error
+(PPE not converged, blow-up), 128 + N a run stopped by signal N (SIGTERM 143, SIGINT 130)
+after its checkpoint and summary; any other failure on one rank aborts all ranks
+(``MPI_Abort``, code 1) so that no rank is left hanging.
 """
 
 from __future__ import annotations
@@ -14,6 +22,7 @@ import argparse
 import glob
 import logging
 import os
+import signal
 import sys
 import traceback
 
@@ -57,8 +66,10 @@ def _fail(line, code):
 def build_parser():
     p = _Parser(prog="sph-petsc", description="MPI-parallel SMAC-SPH with a PETSc pressure Poisson solve. "
                 "Any further -option is passed to PETSc (e.g. -ksp_monitor, -pc_type gamg, -log_view).")
-    p.add_argument("case", help="case file (YAML)")
+    p.add_argument("case", nargs="?", help="case file (YAML)")
+    p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR from its newest checkpoint")
     p.add_argument("--out", help="output directory (default: runs/<case file name>)")
+    p.add_argument("--force", action="store_true", help="run even if the memory estimate exceeds the available memory")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a case value, e.g. --set time.t_end=2 (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -84,11 +95,26 @@ def main(argv=None):
     unknown = [a for a in rest if a.startswith("--")]
     if unknown:
         return _fail(f"sph-petsc: error: unknown option {unknown[0]} (PETSc options take one dash)", EXIT_BAD_INPUT)
+    if (args.case is None) == (args.resume is None):
+        return _fail("sph-petsc: error: give a case file or --resume RUN_DIR (one of them)", EXIT_BAD_INPUT)
+    if args.resume and args.out:
+        return _fail("sph-petsc: error: --resume continues in RUN_DIR itself; --out cannot be given with it",
+                     EXIT_BAD_INPUT)
+    from .stop import StopSignals
+
+    stop = StopSignals().install()   # from here on a SIGTERM/SIGINT ends the run at a step boundary
 
     from .config import ConfigError, load_case
 
+    checkpoint = None
     try:
-        case = load_case(args.case, args.overrides)
+        if args.resume:
+            from .checkpoint import resume_case
+
+            checkpoint, case = resume_case(args.resume, args.overrides)
+            rest = checkpoint.state.get("petsc_args", []) + rest   # the run's PETSc options; new ones win
+        else:
+            case = load_case(args.case, args.overrides)
     except ConfigError as e:
         return _fail(f"sph-petsc: error: {e}", EXIT_BAD_INPUT)
 
@@ -100,19 +126,29 @@ def main(argv=None):
     petsc4py.init([sys.argv[0]] + rest, comm=comm)
     setup_logging(comm.Get_rank(), args.quiet)
 
+    from . import preflight
+
+    try:   # collective: every rank reaches the same verdict from the same inputs
+        preflight.check(case, comm, force=args.force, petsc_args=rest)
+    except ConfigError as e:
+        return _fail(f"sph-petsc: error: {e}", EXIT_BAD_INPUT)
+
     from .decomposition import MigrationError
     from .ppe import SolverError
     from .simulation import BlowUpError, Simulation
 
-    out = args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.case))[0])
+    out = args.resume or args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.case))[0])
     try:
-        Simulation(case, comm, out, quiet=args.quiet).run()
+        summary = Simulation(case, comm, out, quiet=args.quiet, resume=checkpoint, stop=stop,
+                             petsc_args=rest).run()
     except (SolverError, MigrationError, BlowUpError) as e:
         return _fail(f"sph-petsc: run stopped: {e} (summary in {out}/summary.json)", EXIT_RUN_FAILED)
     except Exception:
         traceback.print_exc()
         sys.stderr.flush()
         comm.Abort(1)
+    if summary.get("signal"):
+        return 128 + int(signal.Signals[summary["signal"]])
     if comm.Get_rank() == 0:
         logging.getLogger("sph_petsc").info("output in %s", out)
     return 0

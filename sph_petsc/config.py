@@ -133,6 +133,7 @@ class Output:
     snapshots: bool = True            # HDF5 snapshots at time.output_interval
     elevation_interval: float = 0.01  # wall elevation CSV interval [s]
     progress_interval: float = 2.0    # progress line every so many wall-clock seconds
+    checkpoint_interval: float = 1.0  # checkpoint every so many simulated seconds [s]; 0 = only at the end and on a signal
 
 
 @dataclass(frozen=True)
@@ -311,6 +312,9 @@ class Case:
             raise ConfigError("probes.wall_gauges", f"{list(wg)} must be two x positions inside the tank")
         if not self.probes.interval >= 0:
             raise ConfigError("probes.interval", f"{self.probes.interval} must be >= 0 (0 = every step)")
+        if not self.output.checkpoint_interval >= 0:
+            raise ConfigError("output.checkpoint_interval",
+                              f"{self.output.checkpoint_interval} must be >= 0 (0 = only at the end and on a signal)")
         for name in ("elevation_interval", "progress_interval"):
             v = getattr(self.output, name)
             if not v > 0:

@@ -63,6 +63,12 @@ class SlabDecomposition:
         if self.size > 1:
             self.graph = self.comm.Create_dist_graph_adjacent(self.partners, self.partners, reorder=False)
 
+    def set_bounds(self, bounds):
+        """Restore slab bounds (from a checkpoint written on the same rank count)."""
+        if len(bounds) != self.size + 1:
+            raise ValueError(f"{len(bounds) - 1} slabs for {self.size} ranks")
+        self._set_bounds(bounds)
+
     @property
     def slab(self):
         return self.bounds[self.rank], self.bounds[self.rank + 1]

@@ -32,16 +32,24 @@ def _h5py():
 
 
 class SnapshotWriter:
-    def __init__(self, comm, out_dir, case):
+    """Writes ``snapshots/snap_NNNNN.h5`` and the XDMF index.  ``resume = (files, index)``
+    continues a run from a checkpoint: the index lists ``files``, and snapshots numbered
+    ``index`` or more (written after the checkpoint by the run that was stopped) are removed."""
+
+    def __init__(self, comm, out_dir, case, resume=None):
         self.comm = comm
         self.dir = os.path.join(out_dir, "snapshots")
         self.case_yaml = yaml.safe_dump(case.to_dict(), sort_keys=False)
         h5py = _h5py()
         self.parallel = comm.Get_size() > 1 and h5py.get_config().mpi
+        self.files = [tuple(f) for f in resume[0]] if resume else []
         if comm.Get_rank() == 0:
             os.makedirs(self.dir, exist_ok=True)
+            if resume:
+                for name in os.listdir(self.dir):
+                    if name.startswith("snap_") and name.endswith(".h5") and int(name[5:-3]) >= resume[1]:
+                        os.remove(os.path.join(self.dir, name))
         comm.Barrier()
-        self.files = []
 
     def write(self, index, step, t, parts):
         h5py = _h5py()
@@ -72,15 +80,37 @@ class SnapshotWriter:
 
 
 class TimeSeriesCSV:
-    """Rank 0 appends rows ``time, <columns>`` to a CSV file (flushed at every output time)."""
+    """Rank 0 appends rows ``time, <columns>`` to a CSV file.
 
-    def __init__(self, comm, path, columns):
+    ``resume_at``: continue a file from a checkpoint, which stored its length in bytes
+    (``tell``); rows written after it by the run that was stopped are cut off, so the
+    series has neither gaps nor repeated times.
+    """
+
+    def __init__(self, comm, path, columns, resume_at=None):
         self.root = comm.Get_rank() == 0
         self.fh = None
         if self.root:
-            self.fh = open(path, "w", newline="")
-            self.writer = csv.writer(self.fh)
-            self.writer.writerow(["time"] + list(columns))
+            if resume_at is None:
+                self.fh = open(path, "w", newline="")
+                self.writer = csv.writer(self.fh)
+                self.writer.writerow(["time"] + list(columns))
+            else:
+                self.fh = open(path, "r+", newline="")
+                self.fh.truncate(resume_at)
+                self.fh.seek(resume_at)
+                self.writer = csv.writer(self.fh)
+
+    def flush(self):
+        if self.fh:
+            self.fh.flush()
+
+    def tell(self):
+        """The file's length in bytes after a flush (rank 0; 0 elsewhere)."""
+        if not self.fh:
+            return 0
+        self.fh.flush()
+        return self.fh.tell()
 
     def add(self, t, *values):
         if self.root:
@@ -92,9 +122,9 @@ class TimeSeriesCSV:
             self.fh = None
 
 
-def ElevationCSV(comm, out_dir):
+def ElevationCSV(comm, out_dir, resume_at=None):
     """``wall_elevation.csv``: time, left, right (elevation above still water, m)."""
-    return TimeSeriesCSV(comm, os.path.join(out_dir, "wall_elevation.csv"), ["left", "right"])
+    return TimeSeriesCSV(comm, os.path.join(out_dir, "wall_elevation.csv"), ["left", "right"], resume_at)
 
 
 def write_xdmf(path, files, dim):

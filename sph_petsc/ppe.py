@@ -12,10 +12,15 @@ long as the matrix (petsc4py keeps a reference), and no second copy is made
 Options follow the usual precedence: code defaults (CG + hypre BoomerAMG), then the
 case file's ``solver`` section, then anything on the command line (``-ksp_type``,
 ``-pc_type``, ``-pc_hypre_boomeramg_*``, ``-ksp_rtol``, ``-options_file`` ...), which
-wins; ``setFromOptions`` is called once, last.
+wins.  The defaults and the case's options belong to one solver: they are in PETSc's
+global options database only while that solver creates, sets up or runs its KSP
+(:class:`ScopedOptions`), so that two solvers in one process never see each other's
+settings, while the command line's options are seen by all.
 """
 
 from __future__ import annotations
+
+from contextlib import contextmanager
 
 import numpy as np
 from numba import njit
@@ -50,12 +55,30 @@ def _option_text(v):
     return str(v)
 
 
-def set_default_options(defaults: dict) -> None:
-    """Put ``defaults`` into PETSc's options database unless the user already set them."""
-    opts = PETSc.Options()
-    for key, value in defaults.items():
-        if not opts.hasName(key):
-            opts.setValue(key, _option_text(value))
+class ScopedOptions:
+    """Options that one solver puts into PETSc's options database for the time of a call.
+
+    ``with scope(): ...`` inserts every option that the database does not already hold
+    (an option given on the command line wins) and removes exactly those again on exit.
+    PETSc reads options not only in ``KSPSetFromOptions`` but also when a preconditioner
+    is set up (the level smoothers of GAMG and PCMG, say), so every call that can set up
+    or run the KSP is made inside the scope.
+    """
+
+    def __init__(self, options: dict):
+        self.options = {k: _option_text(v) for k, v in options.items()}
+
+    @contextmanager
+    def __call__(self):
+        opts = PETSc.Options()
+        added = [k for k in self.options if not opts.hasName(k)]
+        for k in added:
+            opts.setValue(k, self.options[k])
+        try:
+            yield
+        finally:
+            for k in added:
+                opts.delValue(k)
 
 
 _REASONS = {getattr(PETSc.KSP.ConvergedReason, k): k for k in dir(PETSc.KSP.ConvergedReason)
@@ -154,18 +177,47 @@ class PPESolver:
         self._wait = 0
         defaults = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
         defaults.update(petsc_options or {})
-        set_default_options(defaults)
-        opts = PETSc.Options()
-        if opts.getString("ksp_type") == "cg":
-            set_default_options(CG_DEFAULTS)
+        if _option_text(PETSc.Options().getString("ksp_type", _option_text(defaults["ksp_type"]))) == "cg":
+            defaults = dict(CG_DEFAULTS, **defaults)
+        self.options = ScopedOptions(defaults)
+        self._fresh_next = False     # the next solve builds a new KSP and preconditioner
         self.ksp = self._new_ksp()
         self.max_it = self.ksp.getTolerances()[3]   # after the options: -ksp_max_it wins
         self.A = None
         self._layout = None
 
+    # -- checkpoints (sph_petsc.checkpoint) -----------------------------------------
+    _STATE = ("setups", "retries", "wasted_iterations", "rows_assembled", "systems", "_since_setup",
+              "_its_fresh", "_its_last", "_backoff", "_wait")
+
+    def state(self):
+        """The counters that decide the next solves (the same on every rank), as a dict."""
+        d = {k: None if getattr(self, k) is None else int(getattr(self, k)) for k in self._STATE}
+        d["_layout"] = [int(r) for r in self._layout] if self._layout else None
+        return d
+
+    def restore(self, state, last_solution=None, same_layout=True):
+        """Continue from :meth:`state`; the next solve builds a fresh preconditioner, as it
+        does after the checkpoint in the run that wrote it (:meth:`rebuild_next`)."""
+        for k in self._STATE:
+            setattr(self, k, state[k])
+        lay = state["_layout"]
+        self._layout = tuple(lay) if (lay and same_layout) else None
+        self._last_sol = None if last_solution is None else np.array(last_solution, dtype=float)
+        self._fresh_next = True
+
+    def last_solution(self):
+        return np.zeros(0) if self._last_sol is None else self._last_sol
+
+    def rebuild_next(self):
+        """Make the next solve start from a new KSP with a freshly built preconditioner
+        (a checkpoint cannot store a preconditioner, so both sides of one rebuild it)."""
+        self._fresh_next = True
+
     def _new_ksp(self):
         ksp = PETSc.KSP().create(comm=self.comm)
-        ksp.setFromOptions()
+        with self.options():
+            ksp.setFromOptions()
         return ksp
 
     def assemble(self, indptr, cols, vals):
@@ -223,6 +275,11 @@ class PPESolver:
             # keep the preconditioner for pc_reuse steps, unless it has become much worse
             rebuild = self._since_setup >= self.pc_reuse or self._its_last > self._its_fresh + 3 or self._wait > 0
             self._wait = max(0, self._wait - 1)
+        if self._fresh_next:   # after a checkpoint (see rebuild_next)
+            if self.pc_reuse > 0 and same_layout:
+                self.ksp.destroy()
+                self.ksp = self._new_ksp()
+            rebuild, self._fresh_next = True, False
         warm = self.guess_previous and same_layout and self._last_sol is not None and len(self._last_sol) == len(rhs)
         if warm:   # the previous step's solution, row for row (rows move only with migration)
             x.array[:] = self._last_sol
@@ -230,7 +287,8 @@ class PPESolver:
         self.ksp.setOperators(A)
         self.ksp.getPC().setReusePreconditioner(not rebuild)
         self.ksp.setTolerances(max_it=self.max_it if rebuild else self.stale_limit())
-        self.ksp.solve(b, x)
+        with self.options():
+            self.ksp.solve(b, x)
         reason = self.ksp.getConvergedReason()
         its = self.ksp.getIterationNumber()
         its_fresh = its if rebuild else None
@@ -242,7 +300,8 @@ class PPESolver:
             self.ksp.setInitialGuessNonzero(False)
             self.ksp.getPC().setReusePreconditioner(False)
             self.ksp.setTolerances(max_it=self.max_it)
-            self.ksp.solve(b, x)
+            with self.options():
+                self.ksp.solve(b, x)
             reason = self.ksp.getConvergedReason()
             its_fresh = self.ksp.getIterationNumber()
             its += its_fresh

@@ -290,11 +290,27 @@ class SMACScheme:
     def warmup(self, parts):
         """Compile (or load from cache) every Numba kernel that this case's step uses: one
         ``step`` (the same stages, so nothing can be left out) on a copy of the real data, with
-        the PETSc solve replaced by a zero solution and the halo by the identity."""
+        the PETSc solve replaced by a zero solution, the halo by the identity and the
+        communicator by the rank's own.
+
+        Rank 0 goes first and writes Numba's on-disk cache; the other ranks then load it.
+        Compiling on every rank at once costs one compilation per rank: with a cold cache,
+        38 ranks on 2 cores spent minutes before their first step."""
+        comm = self.comm
+        if comm.Get_rank() == 0:
+            self._warm(parts)
+        comm.Barrier()
+        if comm.Get_rank() != 0:
+            self._warm(parts)
+        comm.Barrier()
+
+    def _warm(self, parts):
         from contextlib import nullcontext
         from copy import deepcopy
 
-        comm = self.comm
+        from mpi4py import MPI
+
+        own = MPI.COMM_SELF
 
         class _NoSolve:
             def assemble(self, *a):
@@ -304,8 +320,7 @@ class SMACScheme:
                 return np.zeros(len(rhs)), 0
 
         class _NoHalo:   # the copy has no ghosts and stays where it is
-            def __init__(self):
-                self.comm = comm
+            comm = own
 
             def migrate(self, p):
                 return p
@@ -319,10 +334,9 @@ class SMACScheme:
             def update_ghosts(self, *fields):
                 pass
 
-        saved = (self.ppe, self.phases, self.decomp, dict(self.guard_counts))
+        saved = (self.ppe, self.phases, self.decomp, self.comm, dict(self.guard_counts))
         try:
-            self.ppe, self.phases, self.decomp = _NoSolve(), (lambda name: nullcontext()), _NoHalo()
+            self.ppe, self.phases, self.decomp, self.comm = _NoSolve(), (lambda name: nullcontext()), _NoHalo(), own
             self.step(deepcopy(parts), 0.0, 1e-3)
         finally:
-            self.ppe, self.phases, self.decomp, self.guard_counts = saved
-        self.comm.Barrier()
+            self.ppe, self.phases, self.decomp, self.comm, self.guard_counts = saved

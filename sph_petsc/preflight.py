@@ -1,0 +1,162 @@
+"""Checks made before anything is generated or written: each failure is a ConfigError.
+
+Memory
+    The peak resident memory of a run is, per rank, a fixed footprint (the interpreter,
+    NumPy, PETSc, hypre and the compiled Numba kernels) plus a cost per particle:
+
+        M = ranks_on_node x FIXED_BYTES + N x BYTES_PER_PARTICLE[dim] x ranks_on_node / ranks
+
+    with the measured values below (the slope of the peak between two case sizes,
+    ``bench/profile.py`` in 2D and ``bench/scale_3d.py`` in 3D; docs/performance numbers
+    in README.md and docs/spheric-test2.md), rounded up.  N is counted from the block
+    sizes of the geometry, without generating a particle.  The estimate for the ranks on
+    this node is compared with the memory the kernel reports as available
+    (``MemAvailable``); ``--force`` runs anyway.
+
+PETSc options
+    A KSP on one process and a 4 x 4 matrix is created and set up with the solver's
+    options (the case's ``solver.petsc_options`` and the command line's).  If PETSc
+    rejects them (a value of the wrong type, say), each option is tried alone to name the
+    one at fault.
+"""
+
+from __future__ import annotations
+
+import math
+
+from mpi4py import MPI
+
+from . import geometry
+from .config import ConfigError
+
+BYTES_PER_PARTICLE = {2: 2500, 3: 4200}   # measured 2.45 KB (2D) and 4.15 KB (3D), rounded up
+FIXED_BYTES = 220 * 2 ** 20                # measured 180-200 MB per rank, rounded up
+
+
+def particle_count(case):
+    """Particles of the case from the block sizes (tank and water) plus the structures'
+    wall particles, estimated from their volume; nothing is generated."""
+    dx = case.particles.spacing
+    n = sum(b.size for b in geometry.tank_blocks(case))
+    width = case.tank.size[1] if case.dim == 3 else dx
+    for st in case.structures:
+        if st.type == "box":
+            n += math.prod(geometry.cells(h - l, dx) for l, h in zip(st.lo, st.hi))
+        else:
+            length = sum(math.dist(a, b) for a, b in zip(st.points[:-1], st.points[1:]))
+            span = (st.span[1] - st.span[0]) if st.span else width
+            n += math.ceil((length + st.thickness) / dx) * math.ceil(st.thickness / dx) * \
+                (math.ceil(span / dx) if case.dim == 3 else 1)
+    return n
+
+
+def available_bytes():
+    """MemAvailable from /proc/meminfo (None where it cannot be read)."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def memory_estimate(case, ranks, ranks_on_node):
+    n = particle_count(case)
+    return n, ranks_on_node * FIXED_BYTES + n * BYTES_PER_PARTICLE[case.dim] * ranks_on_node / ranks
+
+
+def check_memory(case, comm, force=False):
+    node = comm.Split_type(MPI.COMM_TYPE_SHARED)
+    on_node = node.Get_size()
+    node.Free()
+    n, need = memory_estimate(case, comm.Get_size(), on_node)
+    avail = available_bytes()
+    too_big = avail is not None and need > avail and not force
+    if comm.allreduce(too_big, op=MPI.LOR):
+        avail = comm.allreduce(avail if too_big else math.inf, op=MPI.MIN)
+        raise ConfigError("particles.spacing", f"the case has about {n:.3g} particles, estimated to need "
+                          f"{need / 2 ** 30:.3g} GiB on this node against {avail / 2 ** 30:.3g} GiB available "
+                          f"(--force runs it anyway)")
+    return n, need
+
+
+def _ksp_accepts(options_scope):
+    """Whether PETSc sets up a KSP on a 4 x 4 SPD matrix with the options in force."""
+    from petsc4py import PETSc
+
+    A = PETSc.Mat().createAIJ([4, 4], nnz=3, comm=PETSc.COMM_SELF)
+    for i in range(4):
+        A[i, i] = 2.0
+        if i:
+            A[i, i - 1] = A[i - 1, i] = -1.0
+    A.assemble()
+    ksp = PETSc.KSP().create(comm=PETSc.COMM_SELF)
+    try:
+        with options_scope():
+            ksp.setOperators(A)
+            ksp.setFromOptions()
+            ksp.setUp()
+        return True
+    except PETSc.Error:
+        return False
+    finally:
+        ksp.destroy()
+        A.destroy()
+
+
+def command_line_options(args):
+    """(name, value) of the PETSc options in a command line (value None for a flag)."""
+    pairs = []
+    for k, a in enumerate(args):
+        if a.startswith("-") and len(a) > 1 and not _is_number(a):
+            nxt = args[k + 1] if k + 1 < len(args) else None
+            value = nxt if nxt is not None and (not nxt.startswith("-") or _is_number(nxt)) else None
+            pairs.append((a.lstrip("-"), value))
+    return pairs
+
+
+def _is_number(text):
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def check_petsc_options(case, petsc_args=()):
+    """Refuse options PETSc rejects, naming the option (see the module docstring)."""
+    from petsc4py import PETSc
+
+    from .ppe import CODE_DEFAULTS, ScopedOptions
+
+    s = case.solver
+    base = dict(CODE_DEFAULTS, ksp_rtol=s.rtol, ksp_max_it=s.max_it)
+    if _ksp_accepts(ScopedOptions(dict(base, **s.petsc_options))):
+        return
+    opts = PETSc.Options()
+    line = command_line_options(list(petsc_args))
+    saved = opts.getAll()
+    try:
+        for name, _ in line:   # try each option alone: clear the command line's first
+            if opts.hasName(name):
+                opts.delValue(name)
+        for name, value in s.petsc_options.items():
+            if not _ksp_accepts(ScopedOptions(dict(base, **{name: value}))):
+                raise ConfigError(f"solver.petsc_options.{name}", f"PETSc rejects the value {value!r}")
+        for name, value in line:
+            if not _ksp_accepts(ScopedOptions(dict(base, **{name: value}))):
+                raise ConfigError("", f"PETSc rejects the command-line option -{name}"
+                                  + (f" {value}" if value is not None else ""))
+    finally:
+        for name, value in saved.items():
+            opts.setValue(name, value)
+    raise ConfigError("solver.petsc_options", "PETSc rejects this combination of options "
+                      f"({', '.join(f'{k}={v}' for k, v in s.petsc_options.items())} and the command line's)")
+
+
+def check(case, comm, force=False, petsc_args=()):
+    """Every pre-flight check, in the order of their cost; the same verdict on every rank."""
+    check_memory(case, comm, force)
+    check_petsc_options(case, petsc_args)
