@@ -251,11 +251,11 @@ class Case:
             raise ConfigError("time.t_end", f"{self.time.t_end} must be > 0")
         if not self.time.output_interval >= 0:
             raise ConfigError("time.output_interval", f"{self.time.output_interval} must be >= 0")
+        if not self.motion.amplitude >= 0:
+            raise ConfigError("motion.amplitude", f"{self.motion.amplitude} must be >= 0")
+        if not self.motion.period > 0:
+            raise ConfigError("motion.period", f"{self.motion.period} must be > 0")
         if self.motion.type == "harmonic":
-            if not self.motion.amplitude >= 0:
-                raise ConfigError("motion.amplitude", f"{self.motion.amplitude} must be >= 0")
-            if not self.motion.period > 0:
-                raise ConfigError("motion.period", f"{self.motion.period} must be > 0")
             if self.motion.axis == "y" and self.dim == 2:
                 raise ConfigError("motion.axis", "'y' needs dim 3")
         if self.initial.velocity == "standing_wave":
@@ -307,6 +307,9 @@ class Case:
         for k, pr in enumerate(self.probes.pressure):
             if len(pr.at) != self.dim:
                 raise ConfigError(f"probes.pressure[{k}].at", f"needs {self.dim} coordinates, got {len(pr.at)}")
+            for d, c in enumerate(pr.at):
+                if not 0 <= c <= self.tank.size[d]:
+                    raise ConfigError(f"probes.pressure[{k}].at[{d}]", f"{c} m lies outside the tank [0, {self.tank.size[d]}]")
         wg = self.probes.wall_gauges
         if wg and (len(wg) != 2 or not all(0 <= v <= self.tank.size[0] for v in wg)):
             raise ConfigError("probes.wall_gauges", f"{list(wg)} must be two x positions inside the tank")

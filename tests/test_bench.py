@@ -58,10 +58,6 @@ def test_gamg_rebuilt_every_step_with_an_unchanged_layout():
     """Rebuilding every step (pc_reuse 0) with GAMG: two systems with the same row layout but
     different couplings (so different coarse levels) must both solve.  A reset KSP kept
     GAMG's coarse levels and failed with "Cannot change local size of Amat after use"."""
-    from petsc4py import PETSc
-
-    opts = PETSc.Options()
-    had = opts.hasName("pc_type")
     s = PPESolver(MPI.COMM_WORLD, rtol=1e-10, max_it=1000, pc_reuse=0, petsc_options={"pc_type": "gamg"})
     try:
         n = 900
@@ -79,12 +75,55 @@ def test_gamg_rebuilt_every_step_with_an_unchanged_layout():
                 ptr.append(len(cols))
             s.assemble(np.array(ptr), np.array(cols), np.array(vals))
             x, its = s.solve(np.ones(hi - lo))
+            assert s.ksp.getPC().getType() == "gamg"   # the setting under test was in force
             assert np.all(np.isfinite(x)) and its > 0
         assert s.setups == 4
     finally:
         s.destroy()
-        if not had:
-            opts.delValue("pc_type")
+
+
+def _tiny_system(s):
+    ptr, cols, vals, lo, hi = laplacian_1d(40, 0.1)
+    s.assemble(ptr, cols, vals)
+    s.solve(np.ones(hi - lo))
+
+
+def test_solver_options_do_not_leak_between_solvers():
+    """The options one solver inserts (code defaults, the case's petsc_options) are gone
+    from PETSc's global database after its calls, so a second solver in the same process
+    runs with its own: the first solver's pc_type once fixed every later one's."""
+    from petsc4py import PETSc
+
+    opts = PETSc.Options()
+    before = opts.getAll()
+    a = PPESolver(MPI.COMM_WORLD, petsc_options={"pc_type": "gamg", "pc_gamg_threshold": 0.02})
+    _tiny_system(a)
+    assert a.ksp.getPC().getType() == "gamg"
+    assert opts.getAll() == before   # nothing left behind
+    b = PPESolver(MPI.COMM_WORLD)
+    _tiny_system(b)
+    assert b.ksp.getPC().getType() == "hypre" and b.ksp.getPC().getHYPREType() == "boomeramg"
+    assert b.ksp.getType() == "cg" and b.ksp.getNormType() == PETSc.KSP.NormType.UNPRECONDITIONED
+    a.destroy()
+    b.destroy()
+
+
+def test_command_line_options_win_over_the_case():
+    """An option already in the database (as the command line puts it there) is not
+    overwritten by the case's, and stays there after the solver's calls."""
+    from petsc4py import PETSc
+
+    opts = PETSc.Options()
+    assert not opts.hasName("pc_type")
+    opts.setValue("pc_type", "jacobi")
+    try:
+        s = PPESolver(MPI.COMM_WORLD, petsc_options={"pc_type": "gamg"})
+        _tiny_system(s)
+        assert s.ksp.getPC().getType() == "jacobi"
+        assert opts.getString("pc_type") == "jacobi"
+        s.destroy()
+    finally:
+        opts.delValue("pc_type")
 
 
 def run_script(args, timeout=600):

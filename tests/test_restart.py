@@ -1,0 +1,144 @@
+"""Checkpoint and restart (sph_petsc.checkpoint), and stopping on SIGTERM/SIGINT (sph_petsc.stop)."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from conftest import CASES, ROOT, run_cli
+from sph_petsc import checkpoint
+from sph_petsc.config import ConfigError, load_case
+from sph_petsc.simulation import Simulation
+from sph_petsc.tools.compare_runs import compare_arrays, compare_csv, final_state
+
+# the 2D dam break at 1 cm: about 100 adaptive steps to 0.2 s, a violent flow with
+# migrations, the stale-preconditioner logic (pc_reuse 10) and a warm start in force
+DAM = os.path.join(CASES, "dam_break_2d.yaml")
+QUICK = ["particles.spacing=0.01", "time.t_end=0.2", "output.checkpoint_interval=0.05",
+         "solver.initial_guess=previous", "output.elevation_interval=0.005"]
+
+
+def _final(run_dir):
+    ck, arrays = final_state(run_dir)
+    return ck, arrays
+
+
+def test_resume_repeats_the_uninterrupted_run_bit_for_bit(shared_tmp, comm):
+    """Resumed from a checkpoint half-way on the same rank count, a run ends in exactly the
+    state of the run that went straight through, with the same CSV rows and snapshots."""
+    case = load_case(DAM, QUICK)
+    assert case.solver.pc_reuse > 0 and case.solver.initial_guess == "previous"
+    a, b = os.path.join(shared_tmp, "straight"), os.path.join(shared_tmp, "resumed")
+    sa = Simulation(case, comm, a, quiet=True).run()
+    assert sa["status"] == "ok" and sa["ppe_setups"] < sa["steps"]   # reuse was in force
+    kept = checkpoint.list_checkpoints(a)
+    assert len(kept) == checkpoint.KEEP   # 0.05 s apart to 0.2 s, and the final one: the last two kept
+    if comm.Get_rank() == 0:
+        shutil.copytree(a, b)
+        os.remove(checkpoint.latest(b))   # as if killed after the checkpoint before the last
+        with open(os.path.join(b, "checkpoints", "ckpt_999999999.h5.tmp"), "wb") as fh:
+            fh.write(b"half-written")     # as a kill -9 during a write leaves it: never read
+    comm.Barrier()
+    start = checkpoint.Checkpoint(checkpoint.latest(b))
+    assert 0 < start.step < sa["steps"] and start.ranks == comm.Get_size()
+    sb = Simulation(case, comm, b, quiet=True, resume=start).run()
+    assert sb["status"] == "ok" and sb["segments"] == 2 and sb["steps"] == sa["steps"]
+    if comm.Get_rank() == 0:
+        (ca, xa), (cb, xb) = _final(a), _final(b)
+        diffs, bits = compare_arrays(xa, xb)
+        assert bits, diffs
+        assert ca.step == cb.step and ca.time == cb.time
+        rows, d, same_text = compare_csv(os.path.join(a, "wall_elevation.csv"), os.path.join(b, "wall_elevation.csv"))
+        assert same_text and rows == round(0.2 / 0.005) + 1
+        assert sorted(os.listdir(os.path.join(a, "snapshots"))) == sorted(os.listdir(os.path.join(b, "snapshots")))
+        for k in ("ppe_iterations_mean", "ppe_setups", "ppe_retries", "migrations", "max_speed", "n_fluid_final"):
+            assert sa[k] == sb[k], k
+    comm.Barrier()
+
+
+def test_resume_refuses_what_it_cannot_continue(tmp_path):
+    run = tmp_path / "run"
+    with pytest.raises(ConfigError, match="no such run directory"):
+        checkpoint.resume_case(str(run))
+    run.mkdir()
+    with pytest.raises(ConfigError, match="no checkpoint"):
+        checkpoint.resume_case(str(run))
+
+
+@pytest.mark.serial_only
+def test_resume_on_another_rank_count_agrees_to_round_off(tmp_path):
+    """Written on 1 rank and resumed on 2, the run agrees with the 1-rank run to round-off
+    (the tolerance of the rank-independence test: 1e-6 dx and 1e-6 rho g H)."""
+    sets = [a for kv in QUICK + ["solver.rtol=1e-12"] for a in ("--set", kv)]
+    a, b = tmp_path / "one", tmp_path / "two"
+    r = run_cli([DAM, "--out", str(a), "--quiet"] + sets, ranks=1)
+    assert r.returncode == 0, r.stderr
+    shutil.copytree(a, b)
+    os.remove(checkpoint.latest(str(b)))
+    r = run_cli(["--resume", str(b), "--quiet"], ranks=2)
+    assert r.returncode == 0, r.stderr
+    (ca, xa), (cb, xb) = _final(str(a)), _final(str(b))
+    assert cb.ranks == 2 and ca.ranks == 1 and ca.step == cb.step
+    assert json.loads((b / "summary.json").read_text())["ranks"] == 2
+    diffs, _ = compare_arrays(xa, xb)
+    assert diffs["position"] <= 1e-6 * 0.01
+    assert diffs["pressure"] <= 1e-6 * 1000 * 9.81 * 0.2
+
+
+def _mpirun(args, log):
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    for k in [k for k in env if k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_ess", "OMPI_MCA_orte"))]:
+        env.pop(k)
+    cmd = ["mpirun", "-n", "2", "--bind-to", "none", "--quiet", sys.executable, "-m", "sph_petsc"] + args
+    return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+
+
+def _ranks_of(pid):
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout.split()
+    return [int(p) for p in out]
+
+
+@pytest.mark.serial_only
+@pytest.mark.parametrize("sig, to, code", [(signal.SIGTERM, "all", 143), (signal.SIGINT, "one", 130)])
+def test_a_signal_stops_every_rank_with_a_checkpoint(tmp_path, sig, to, code):
+    """Under mpirun -n 2, SIGTERM to the ranks (as a batch system sends it) or SIGINT to one
+    rank only: every rank finishes the step, the checkpoint and summary (interrupted, with
+    the resume command) are written, the exit code is 128 + N, and nothing hangs.  Resumed,
+    the run ends where the uninterrupted one does, bit for bit (it rebuilds no
+    preconditioner off schedule: pc_reuse 0)."""
+    out = tmp_path / "run"
+    sets = [a for kv in ["particles.spacing=0.01", "time.t_end=1.0", "output.checkpoint_interval=0",
+                         "solver.pc_reuse=0", "output.progress_interval=0.05"] for a in ("--set", kv)]
+    with open(tmp_path / "log", "w") as log:
+        p = _mpirun([DAM, "--out", str(out)] + sets, log)
+        deadline = time.time() + 120
+        while time.time() < deadline and "step" not in (tmp_path / "log").read_text():
+            time.sleep(0.2)   # the time loop is running
+        ranks = _ranks_of(p.pid)
+        assert len(ranks) == 2
+        for r in (ranks if to == "all" else ranks[-1:]):
+            os.kill(r, sig)
+        rc = p.wait(timeout=120)   # no rank may hang
+    text = (tmp_path / "log").read_text()
+    assert rc == code, text
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "interrupted" and s["signal"] == sig.name
+    assert s["resume"] == f"mpirun -n 2 python -m sph_petsc --resume {out}"
+    assert 0 < s["t_final"] < 1.0 and s["checkpoint"] == checkpoint.latest(str(out))
+    assert checkpoint.Checkpoint(s["checkpoint"]).step == s["steps"]
+    if sig == signal.SIGTERM:
+        r = run_cli(["--resume", str(out), "--quiet"], ranks=2)
+        assert r.returncode == 0, r.stderr
+        straight = tmp_path / "straight"
+        r = run_cli([DAM, "--out", str(straight), "--quiet"] + sets, ranks=2)
+        assert r.returncode == 0, r.stderr
+        diffs, bits = compare_arrays(final_state(str(straight))[1], final_state(str(out))[1])
+        assert bits, diffs
+        assert compare_csv(straight / "wall_elevation.csv", out / "wall_elevation.csv")[2]
