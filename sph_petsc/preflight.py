@@ -35,7 +35,8 @@ FIXED_BYTES = 220 * 2 ** 20                # measured 180-200 MB per rank, round
 
 def particle_count(case):
     """Particles of the case from the block sizes (tank and water) plus the structures'
-    wall particles, estimated from their volume; nothing is generated."""
+    wall particles, estimated from their size; nothing is generated.  An upper bound
+    (a structure below the water replaces fluid sites, here it is added to them)."""
     dx = case.particles.spacing
     n = sum(b.size for b in geometry.tank_blocks(case))
     width = case.tank.size[1] if case.dim == 3 else dx

@@ -64,6 +64,30 @@ def test_slosh_case_is_the_seed_case():
      "structures[0].points"),
     (lambda d: d.update(probes={"gauges": [{"x": 2.0}]}), "probes.gauges[0].x"),
     (lambda d: d.update(probes={"pressure": [{"at": [0.1]}]}), "probes.pressure[0].at"),
+    # every class of issue 13: non-finite numbers
+    (lambda d: d["particles"].update(spacing=float("inf")), "particles.spacing"),
+    (lambda d: d["fill"].update(depth=float("nan")), "fill.depth"),
+    (lambda d: d.update(fluid={"density": float("inf")}), "fluid.density"),
+    (lambda d: d.update(probes={"pressure": [{"at": [0.1, float("nan")]}]}), "probes.pressure[0].at[1]"),
+    # end times, intervals and periods <= 0 (0 is "none" / "every step" where documented)
+    (lambda d: d["time"].update(t_end=-1), "time.t_end"),
+    (lambda d: d["time"].update(t_end=0), "time.t_end"),
+    (lambda d: d["time"].update(output_interval=-0.1), "time.output_interval"),
+    (lambda d: d.update(output={"elevation_interval": 0}), "output.elevation_interval"),
+    (lambda d: d.update(output={"progress_interval": -1}), "output.progress_interval"),
+    (lambda d: d.update(output={"checkpoint_interval": -1}), "output.checkpoint_interval"),
+    (lambda d: d.update(probes={"interval": -0.01}), "probes.interval"),
+    (lambda d: d.update(motion={"type": "harmonic", "amplitude": 0.01, "period": 0}), "motion.period"),
+    (lambda d: d.update(motion={"period": -1.0}), "motion.period"),
+    # structures and probes outside the tank
+    (lambda d: d.update(structures=[{"type": "box", "lo": [-0.1, 0.1], "hi": [0.2, 0.2]}]), "structures[0].lo[0]"),
+    (lambda d: d.update(structures=[{"type": "plate", "points": [[0.1, 0.1], [0.1, 0.5]],
+                                     "thickness": 0.02}]), "structures[0].points[1]"),
+    (lambda d: d.update(probes={"pressure": [{"at": [0.9, 0.1]}]}), "probes.pressure[0].at[0]"),
+    (lambda d: d.update(probes={"wall_gauges": [0.0, 1.0]}), "probes.wall_gauges"),
+    # PETSc options that cannot be options
+    (lambda d: d.update(solver={"petsc_options": {"-pc_type": "gamg"}}), "solver.petsc_options.-pc_type"),
+    (lambda d: d.update(solver={"petsc_options": {"pc_type": ["gamg"]}}), "solver.petsc_options.pc_type"),
 ])
 def test_bad_values_name_the_key(tmp_path, edit, key):
     d = base()
@@ -88,22 +112,72 @@ def test_set_overrides_and_validates(tmp_path):
 
 
 @pytest.mark.serial_only
-@pytest.mark.parametrize("ranks", [1, 2])
-@pytest.mark.parametrize("args, key", [
-    (["--set", "fill.depth=2.0"], "fill.depth"),
-    (["--set", "particles.spacing=-1"], "particles.spacing"),
-    (["--set", "time.stop=3"], "time.stop"),
-    (["--set", "dim"], None),
+@pytest.mark.parametrize("args, key, words, ranks", [
+    (["--set", "fill.depth=2.0"], "fill.depth", "tank height", 1),
+    (["--set", "particles.spacing=-1"], "particles.spacing", "> 0", 2),
+    (["--set", "time.stop=3"], "time.stop", "unknown key", 2),
+    (["--set", "dim"], None, "dotted.key=value", 2),
+    (["--set", "time.t_end=-1"], "time.t_end", "> 0", 2),
+    (["--set", "particles.spacing=.inf"], "particles.spacing", "finite", 2),
+    (["--set", "probes.pressure=[{at: [5.0, 0.1]}]"], "probes.pressure[0].at[0]", "outside the tank", 2),
+    # about 2.4e9 particles: refused before anything is generated (it was killed, exit 137)
+    (["--set", "particles.spacing=1e-5"], "particles.spacing", "GiB available", 2),
+    # PETSc rejects the value: named, before the run (it was exit 1 with PETSc's message)
+    (["--set", "solver.petsc_options.pc_hypre_boomeramg_P_max=not-a-number"],
+     "solver.petsc_options.pc_hypre_boomeramg_P_max", "PETSc rejects", 2),
+    (["-pc_hypre_boomeramg_P_max", "abc"], None, "-pc_hypre_boomeramg_P_max abc", 2),
+    (["--frobnicate"], None, "unknown option --frobnicate", 2),
+    (["--resume", "/nonexistent/run"], None, "give a case file or --resume", 2),
 ])
-def test_cli_bad_input_exit_2(tmp_path, ranks, args, key):
-    r = run_cli([os.path.join(CASES, "hydrostatic.yaml"), "--out", str(tmp_path / "o")] + args, ranks=ranks, timeout=120)
+def test_cli_bad_input_exit_2(tmp_path, args, key, words, ranks):
+    """Each class of bad input: exit 2, one line naming the key (or option), no traceback,
+    and no output directory, on 1 and 2 ranks."""
+    out = tmp_path / "o"
+    r = run_cli([os.path.join(CASES, "hydrostatic.yaml"), "--out", str(out)] + args, ranks=ranks, timeout=120)
     assert r.returncode == 2, r.stderr
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     ours = [ln for ln in lines if ln.startswith("sph-petsc:")]
     assert len(ours) == 1, r.stderr
-    assert "Traceback" not in r.stderr
+    assert "Traceback" not in r.stderr and "PETSc Error" not in r.stderr
     if key:
         assert f"'{key}'" in ours[0]
+    assert words in ours[0], ours[0]
+    assert not out.exists()
+
+
+@pytest.mark.serial_only
+@pytest.mark.parametrize("args, words", [
+    (["--resume", "/nonexistent/run"], "no such run directory"),
+    ([], "give a case file or --resume"),
+])
+def test_cli_resume_bad_input_exit_2(tmp_path, args, words):
+    r = run_cli(args, ranks=2, timeout=120)
+    assert r.returncode == 2, r.stderr
+    ours = [ln for ln in r.stderr.splitlines() if ln.startswith("sph-petsc:")]
+    assert len(ours) == 1 and words in ours[0], r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_memory_preflight_counts_without_generating_and_force_overrides(monkeypatch):
+    """The estimate's particle count bounds the generated count from above by at most 10 %
+    (a structure's particles are added to the tank's, though some replace fluid sites);
+    a case larger than the available memory is refused unless forced."""
+    from mpi4py import MPI
+
+    from sph_petsc import geometry, preflight
+
+    for name in ("slosh", "slosh_box_baffle", "slosh_l_baffle", "dam_break_3d", "hydrostatic_3d"):
+        case = load_case(os.path.join(CASES, name + ".yaml"))
+        n = sum(geometry.counts(case))
+        assert n <= preflight.particle_count(case) <= 1.1 * n, name
+    case = load_case(os.path.join(CASES, "slosh.yaml"), ["particles.spacing=1e-5"])
+    assert preflight.particle_count(case) > 2e9
+    monkeypatch.setattr(preflight, "available_bytes", lambda: 2 ** 30)
+    with pytest.raises(ConfigError, match="GiB available"):
+        preflight.check_memory(load_case(os.path.join(CASES, "dam_break_3d.yaml"), ["particles.spacing=0.005"]),
+                               MPI.COMM_WORLD)
+    preflight.check_memory(load_case(os.path.join(CASES, "dam_break_3d.yaml"), ["particles.spacing=0.005"]),
+                           MPI.COMM_WORLD, force=True)
 
 
 @pytest.mark.serial_only

@@ -70,6 +70,22 @@ def test_resume_refuses_what_it_cannot_continue(tmp_path):
     run.mkdir()
     with pytest.raises(ConfigError, match="no checkpoint"):
         checkpoint.resume_case(str(run))
+    case = load_case(os.path.join(CASES, "hydrostatic.yaml"), ["time.t_end=0.003", "output.snapshots=false",
+                                                                  "output.elevation_interval=0.001"])
+    s = Simulation(case, MPI.COMM_SELF, str(run), quiet=True).run()
+    assert s["checkpoint"] == checkpoint.latest(str(run)) and s["steps"] == 3   # the final one
+    with pytest.raises(ConfigError) as e:   # the case is the checkpoint's
+        checkpoint.resume_case(str(run), ["particles.spacing=0.005"])
+    assert e.value.key == "particles.spacing" and "cannot be changed when resuming" in str(e.value)
+    with pytest.raises(ConfigError) as e:   # a finished run continues only to a later end
+        checkpoint.resume_case(str(run))
+    assert e.value.key == "time.t_end" and "not after" in str(e.value)
+    ck, longer = checkpoint.resume_case(str(run), ["time.t_end=0.005"])
+    assert ck.step == 3 and longer.time.t_end == 0.005
+    s = Simulation(longer, MPI.COMM_SELF, str(run), quiet=True, resume=ck).run()
+    assert s["steps"] == 5 and s["segments"] == 2 and s["t_final"] == pytest.approx(0.005)
+    rows = np.loadtxt(run / "wall_elevation.csv", delimiter=",", skiprows=1, ndmin=2)[:, 0]
+    assert np.allclose(rows, np.arange(6) * 0.001)   # continued: no gap, no repeated time
 
 
 @pytest.mark.serial_only
