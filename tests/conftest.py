@@ -2,7 +2,8 @@
 
 Tests pass at any rank count; run serially and as `mpirun -n 2 python -m mpi4py -m pytest`.
 Assertions on distributed data are made collectively (reduce first, then assert on all
-ranks).  Tests that start their own `mpirun` are marked `serial_only`.
+ranks).  Tests that start their own `mpirun` are marked `serial_only`, the benchmarks' smoke runs
+`bench`; both run once, in the serial pass.
 """
 
 import os
@@ -37,10 +38,12 @@ def shared_tmp(tmp_path, comm):
 
 
 def pytest_collection_modifyitems(config, items):
+    """``serial_only`` (starts its own mpirun) and ``bench`` (a benchmark's smoke run, in
+    its own processes) run once, in the serial pass."""
     if MPI.COMM_WORLD.Get_size() > 1:
-        skip = pytest.mark.skip(reason="starts its own mpirun; runs in the serial pass")
+        skip = pytest.mark.skip(reason="runs its own processes; runs once, in the serial pass")
         for item in items:
-            if "serial_only" in item.keywords:
+            if "serial_only" in item.keywords or "bench" in item.keywords:
                 item.add_marker(skip)
 
 

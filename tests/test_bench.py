@@ -7,6 +7,7 @@ import sys
 import numpy as np
 import pytest
 from mpi4py import MPI
+from petsc4py import PETSc
 
 from conftest import ROOT
 from sph_petsc.ppe import PPESolver
@@ -133,7 +134,7 @@ def run_script(args, timeout=600):
     return subprocess.run([sys.executable] + args, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
 
 
-@pytest.mark.serial_only
+@pytest.mark.bench
 def test_accuracy_benchmark_smoke(tmp_path):
     proc = run_script(["bench/accuracy.py", "--smoke", "--out", str(tmp_path)])
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -147,7 +148,7 @@ def test_accuracy_benchmark_smoke(tmp_path):
     assert hyd[1]["pressure_rms"] < 0.7 * hyd[0]["pressure_rms"]
 
 
-@pytest.mark.serial_only
+@pytest.mark.bench
 def test_solver_benchmark_smoke(tmp_path):
     proc = run_script(["bench/solvers.py", "--smoke", "--out", str(tmp_path)])
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -155,7 +156,7 @@ def test_solver_benchmark_smoke(tmp_path):
     assert "BoomerAMG" in table and table.count("\n") >= 4
 
 
-@pytest.mark.serial_only
+@pytest.mark.bench
 def test_profile_benchmark_smoke(tmp_path):
     proc = run_script(["bench/profile.py", "--smoke", "--out", str(tmp_path)])
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -167,7 +168,7 @@ def test_profile_benchmark_smoke(tmp_path):
         assert r["peak_bytes"] > 10 * 2 ** 20                          # a real measurement, summed over ranks
 
 
-@pytest.mark.serial_only
+@pytest.mark.bench
 def test_ppe_replay_benchmark_smoke(tmp_path):
     proc = run_script(["bench/ppe_replay.py", "--at", "0.02", "--systems", "3", "--repeat", "1",
                        "--out", str(tmp_path)])
@@ -176,7 +177,7 @@ def test_ppe_replay_benchmark_smoke(tmp_path):
     assert table.count("| 0.02 |") >= 6 and "preconditioned residual" in table
 
 
-@pytest.mark.serial_only
+@pytest.mark.bench
 def test_amg_cost_benchmark_smoke():
     proc = run_script(["bench/amg_cost.py", "--sizes", "10", "20", "--repeat", "1"])
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -223,6 +224,7 @@ def test_stale_preconditioner_cannot_fake_convergence():
     s.solve(b)
     s.assemble(*laplacian_1d(n, 0.0)[:3])
     x, _ = s.solve(b)
+    assert s.ksp.getPC().getType() == "jacobi" and s.ksp.getNormType() == PETSc.KSP.NormType.UNPRECONDITIONED
     xv, bv = s.A.createVecRight(), s.A.createVecLeft()
     xv.array[:] = x
     bv.array[:] = b
@@ -257,6 +259,7 @@ def test_stale_preconditioner_gives_up_at_a_bound_tied_to_the_fresh_count():
         a = systems[k % 2]
         s.assemble(*a[:3])
         its.append(s.solve(np.ones(a[4] - a[3]))[1])
+    assert s.ksp.getPC().getType() == "jacobi"   # the setting under test was in force
     bound = 2 * max(fresh) + 2 + max(fresh)
     assert max(its) <= bound, (its, fresh)
     assert s.retries >= 5   # the stale preconditioners did fail: the leash was exercised
@@ -265,7 +268,7 @@ def test_stale_preconditioner_gives_up_at_a_bound_tied_to_the_fresh_count():
     s.destroy()
 
 
-@pytest.mark.serial_only
+@pytest.mark.bench
 def test_particle_quality_smoke(tmp_path):
     out = tmp_path / "run"
     proc = run_script(["-m", "sph_petsc", "cases/hydrostatic.yaml", "--out", str(out), "--quiet",

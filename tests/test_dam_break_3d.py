@@ -132,7 +132,8 @@ def test_rank_independence_3d(tmp_path):
         proc = run_cli(_short(t_end="0.15", extra=["--set", "solver.rtol=1e-12", "--set", "time.output_interval=0.15",
                                                    "--out", str(o)]), ranks=ranks)
         assert proc.returncode == 0, proc.stderr[-2000:]
-        assert json.loads((o / "summary.json").read_text())["ranks"] == ranks
+        s = json.loads((o / "summary.json").read_text())
+        assert s["ranks"] == ranks and s["config"]["solver"]["rtol"] == 1e-12   # in force
         out[ranks] = read_snapshot(str(o / "snapshots" / "snap_00001.h5"))
     dx, rho_g_h = 0.08, 1000 * 9.81 * 0.55
     for ranks in (2, 4):

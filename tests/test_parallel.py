@@ -120,6 +120,8 @@ def test_rank_independence(tmp_path):
                      "--set", "time.t_end=0.1", "--set", "time.output_interval=0.1",
                      "--set", "solver.rtol=1e-12"], ranks=ranks, timeout=600)
         assert r.returncode == 0, r.stderr
+        s = json.loads((o / "summary.json").read_text())
+        assert s["ranks"] == ranks and s["config"]["solver"]["rtol"] == 1e-12   # in force
         out[ranks] = read_snapshot(str(o / "snapshots" / "snap_00001.h5"))
     a, b = out[1], out[2]
     assert np.array_equal(a["gid"], b["gid"]) and a["step"] == b["step"] == 100
@@ -140,6 +142,7 @@ def test_cli_run_outputs_and_log_view(tmp_path):
                 "max_wall_elevation_left", "max_wall_elevation_right"):
         assert key in s, key
     assert s["ranks"] == 2 and s["steps"] == 50 and s["n_fluid_final"] == s["n_fluid"] == 2400
+    assert s["solver"] == "cg+hypre/boomeramg"   # -ksp_type cg and the code's default PC in force
     assert s["n_wall"] == 762
     assert sorted(os.listdir(o / "snapshots")) == ["snap_00000.h5", "snap_00001.h5", "snap_00002.h5", "snapshots.xdmf"]
     d = read_snapshot(str(o / "snapshots" / "snap_00002.h5"))
@@ -157,6 +160,7 @@ def test_ksp_failure_stops_all_ranks(tmp_path):
     assert "DIVERGED_MAX_IT" in r.stderr
     s = json.loads((tmp_path / "f" / "summary.json").read_text())
     assert s["status"].startswith("failed")
+    assert s["solver"] == "cg+jacobi"   # the command line's -pc_type was in force
 
 
 def test_rebalance_equalises_the_weighted_work(comm):
@@ -179,3 +183,27 @@ def test_rebalance_equalises_the_weighted_work(comm):
         counts = np.array(comm.allgather(parts.n_owned))
         assert counts.max() / counts.mean() - 1.0 > 0.2
     assert np.array_equal(gather_ids(comm, parts), np.arange(n))
+
+
+@pytest.mark.serial_only
+def test_slabs_thinner_than_the_support_agree_with_one_rank(tmp_path):
+    """6 ranks on a 20 cm tank at dx = 2 cm: slabs of 4.7 cm against a support of 4.8 cm
+    (2h), so halos reach past the neighbouring slab.  A standing wave for 30 steps agrees
+    with one rank per particle id (issue 13 reported slabs this thin as a hang: it was the
+    ranks compiling the Numba kernels all at once, see scheme.SMACScheme.warmup)."""
+    sets = ["--set", "tank.size=[0.2, 0.4]", "--set", "particles.spacing=0.02", "--set", "fill.depth=0.2",
+            "--set", "initial.velocity=standing_wave", "--set", "initial.amplitude=0.01",
+            "--set", "time.t_end=0.03", "--set", "time.output_interval=0.03", "--set", "solver.rtol=1e-12",
+            "--quiet"]
+    out = {}
+    for ranks in (1, 6):
+        o = tmp_path / f"r{ranks}"
+        r = run_cli([os.path.join(CASES, "hydrostatic.yaml"), "--out", str(o)] + sets, ranks=ranks, timeout=300)
+        assert r.returncode == 0, r.stderr
+        s = json.loads((o / "summary.json").read_text())
+        assert s["ranks"] == ranks and s["steps"] == 30
+        out[ranks] = read_snapshot(str(o / "snapshots" / "snap_00001.h5"))
+    a, b = out[1], out[6]
+    assert np.array_equal(a["gid"], b["gid"])
+    assert np.abs(a["position"] - b["position"]).max() <= 1e-6 * 0.02
+    assert np.abs(a["velocity"]).max() > 1e-3   # the wave moves
