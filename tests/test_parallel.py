@@ -187,23 +187,23 @@ def test_rebalance_equalises_the_weighted_work(comm):
 
 @pytest.mark.serial_only
 def test_slabs_thinner_than_the_support_agree_with_one_rank(tmp_path):
-    """6 ranks on a 20 cm tank at dx = 2 cm: slabs of 4.7 cm against a support of 4.8 cm
+    """4 ranks on a 10 cm tank at dx = 2 cm: slabs of 4.5 cm against a support of 4.8 cm
     (2h), so halos reach past the neighbouring slab.  A standing wave for 30 steps agrees
     with one rank per particle id (issue 13 reported slabs this thin as a hang: it was the
     ranks compiling the Numba kernels all at once, see scheme.SMACScheme.warmup)."""
-    sets = ["--set", "tank.size=[0.2, 0.4]", "--set", "particles.spacing=0.02", "--set", "fill.depth=0.2",
+    sets = ["--set", "tank.size=[0.1, 0.4]", "--set", "particles.spacing=0.02", "--set", "fill.depth=0.2",
             "--set", "initial.velocity=standing_wave", "--set", "initial.amplitude=0.01",
             "--set", "time.t_end=0.03", "--set", "time.output_interval=0.03", "--set", "solver.rtol=1e-12",
             "--quiet"]
     out = {}
-    for ranks in (1, 6):
+    for ranks in (1, 4):
         o = tmp_path / f"r{ranks}"
         r = run_cli([os.path.join(CASES, "hydrostatic.yaml"), "--out", str(o)] + sets, ranks=ranks, timeout=300)
         assert r.returncode == 0, r.stderr
         s = json.loads((o / "summary.json").read_text())
         assert s["ranks"] == ranks and s["steps"] == 30
         out[ranks] = read_snapshot(str(o / "snapshots" / "snap_00001.h5"))
-    a, b = out[1], out[6]
+    a, b = out[1], out[4]
     assert np.array_equal(a["gid"], b["gid"])
     assert np.abs(a["position"] - b["position"]).max() <= 1e-6 * 0.02
     assert np.abs(a["velocity"]).max() > 1e-3   # the wave moves

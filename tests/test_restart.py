@@ -130,7 +130,7 @@ def test_a_signal_stops_every_rank_with_a_checkpoint(tmp_path, sig, to, code):
     the run ends where the uninterrupted one does, bit for bit (it rebuilds no
     preconditioner off schedule: pc_reuse 0)."""
     out = tmp_path / "run"
-    sets = [a for kv in ["particles.spacing=0.01", "time.t_end=1.0", "output.checkpoint_interval=0",
+    sets = [a for kv in ["particles.spacing=0.01", "time.t_end=0.4", "output.checkpoint_interval=0",
                          "solver.pc_reuse=0", "output.progress_interval=0.05"] for a in ("--set", kv)]
     with open(tmp_path / "log", "w") as log:
         p = _mpirun([DAM, "--out", str(out)] + sets, log)
@@ -147,7 +147,7 @@ def test_a_signal_stops_every_rank_with_a_checkpoint(tmp_path, sig, to, code):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "interrupted" and s["signal"] == sig.name
     assert s["resume"] == f"mpirun -n 2 python -m sph_petsc --resume {out}"
-    assert 0 < s["t_final"] < 1.0 and s["checkpoint"] == checkpoint.latest(str(out))
+    assert 0 < s["t_final"] < 0.4 and s["checkpoint"] == checkpoint.latest(str(out))
     assert checkpoint.Checkpoint(s["checkpoint"]).step == s["steps"]
     if sig == signal.SIGTERM:
         r = run_cli(["--resume", str(out), "--quiet"], ranks=2)
