@@ -69,6 +69,15 @@ class StepStats:
     max_speed: float
 
 
+def _sleeping_barrier(comm, poll=0.01):
+    """A barrier that waits in ``time.sleep`` (MPI's own busy-polls a core)."""
+    import time
+
+    req = comm.Ibarrier()
+    while not req.Test():
+        time.sleep(poll)
+
+
 class SMACScheme:
     def __init__(self, case, decomposition, ppe, phases):
         self.case = case
@@ -299,7 +308,7 @@ class SMACScheme:
         comm = self.comm
         if comm.Get_rank() == 0:
             self._warm(parts)
-        comm.Barrier()
+        _sleeping_barrier(comm)   # the waiting ranks must not spin: on a shared node they slow rank 0
         if comm.Get_rank() != 0:
             self._warm(parts)
         comm.Barrier()
