@@ -302,9 +302,9 @@ class SMACScheme:
         the PETSc solve replaced by a zero solution, the halo by the identity and the
         communicator by the rank's own.
 
-        Rank 0 goes first and writes Numba's on-disk cache; the other ranks then load it.
-        Compiling on every rank at once costs one compilation per rank: with a cold cache,
-        38 ranks on 2 cores spent minutes before their first step."""
+        Rank 0 goes first and writes Numba's on-disk cache while the others sleep; then they
+        load it.  Compiling on every rank at once costs one compilation per rank, which on a
+        shared node is minutes before the first step (measured in docs/cluster.md)."""
         comm = self.comm
         if comm.Get_rank() == 0:
             self._warm(parts)
