@@ -47,11 +47,31 @@ def pytest_collection_modifyitems(config, items):
                 item.add_marker(skip)
 
 
-def run_cli(args, ranks=1, timeout=600):
-    """Run `python -m sph_petsc ARGS` under mpirun with N ranks; return CompletedProcess."""
+def _cli_command(args, ranks):
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
                OMPI_MCA_rmaps_base_oversubscribe="1")
     for k in [k for k in env if k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_ess", "OMPI_MCA_orte"))]:
         env.pop(k)  # never inherit an enclosing mpirun
     cmd = ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, "-m", "sph_petsc"] + list(args)
+    return cmd, env
+
+
+def run_cli(args, ranks=1, timeout=600):
+    """Run `python -m sph_petsc ARGS` under mpirun with N ranks; return CompletedProcess."""
+    cmd, env = _cli_command(args, ranks)
     return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+def run_cli_together(arg_lists, timeout=900):
+    """Run several one-rank `python -m sph_petsc` commands at once (one per core); return
+    their CompletedProcesses in order."""
+    procs = []
+    for args in arg_lists:
+        cmd, env = _cli_command(args, 1)
+        procs.append((cmd, subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                            text=True)))
+    done = []
+    for cmd, p in procs:
+        out, err = p.communicate(timeout=timeout)
+        done.append(subprocess.CompletedProcess(cmd, p.returncode, out, err))
+    return done

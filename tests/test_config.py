@@ -114,11 +114,8 @@ def test_set_overrides_and_validates(tmp_path):
 @pytest.mark.serial_only
 @pytest.mark.parametrize("args, key, words, ranks", [
     (["--set", "fill.depth=2.0"], "fill.depth", "tank height", 1),
-    (["--set", "particles.spacing=-1"], "particles.spacing", "> 0", 2),
-    (["--set", "time.stop=3"], "time.stop", "unknown key", 2),
     (["--set", "dim"], None, "dotted.key=value", 2),
     (["--set", "time.t_end=-1"], "time.t_end", "> 0", 2),
-    (["--set", "particles.spacing=.inf"], "particles.spacing", "finite", 2),
     (["--set", "probes.pressure=[{at: [5.0, 0.1]}]"], "probes.pressure[0].at[0]", "outside the tank", 2),
     # about 2.4e9 particles: refused before anything is generated (it was killed, exit 137)
     (["--set", "particles.spacing=1e-5"], "particles.spacing", "GiB available", 2),
@@ -130,8 +127,10 @@ def test_set_overrides_and_validates(tmp_path):
     (["--resume", "/nonexistent/run"], None, "give a case file or --resume", 2),
 ])
 def test_cli_bad_input_exit_2(tmp_path, args, key, words, ranks):
-    """Each class of bad input: exit 2, one line naming the key (or option), no traceback,
-    and no output directory, on 1 and 2 ranks."""
+    """Bad input through the command line: exit 2, one line naming the key (or option), no
+    traceback, and no output directory, on 1 and 2 ranks.  One case-file class on each rank
+    count (the rest are in-process above, and all 44 in bench/bad_inputs.py), and every
+    class that only the command line meets: memory, PETSc's verdict, the options."""
     out = tmp_path / "o"
     r = run_cli([os.path.join(CASES, "hydrostatic.yaml"), "--out", str(out)] + args, ranks=ranks, timeout=120)
     assert r.returncode == 2, r.stderr

@@ -126,26 +126,26 @@ def test_plot_compare_and_xdmf(tmp_path):
     runs = []
     for name in ("slosh", "slosh_box_baffle"):
         out = str(tmp_path / name)
-        case = load_case(os.path.join(CASES, f"{name}.yaml"), ["time.t_end=0.3", "time.output_interval=0.05"])
+        case = load_case(os.path.join(CASES, f"{name}.yaml"), ["time.t_end=0.15", "time.output_interval=0.025"])
         Simulation(case, comm, out, quiet=True).run()
         runs.append(out)
-    written = plot.plot_run(runs[1], str(tmp_path / "fig"), win=(0.1, 0.3), every=0.05, panels=3)
+    written = plot.plot_run(runs[1], str(tmp_path / "fig"), win=(0.05, 0.15), every=0.025, panels=3)
     names = {os.path.basename(p) for p in written}
     assert names == {"wall_elevation.png", "probes.png", "snapshots_pressure.png", "snapshots_velocity.png",
                      "animation.gif"}
     for p in written:
         assert os.path.getsize(p) > 1000
-    paths = plot.compare(runs, str(tmp_path / "cmp"), win=(0.1, 0.3))
+    paths = plot.compare(runs, str(tmp_path / "cmp"), win=(0.05, 0.15))
     assert all(os.path.getsize(p) > 100 for p in paths)
     assert "slosh_box_baffle" in open(paths[1]).read()
-    assert plot.main([runs[0], "--out", str(tmp_path / "cli"), "--no-gif", "--window", "0.1", "0.3"]) == 0
+    assert plot.main([runs[0], "--out", str(tmp_path / "cli"), "--no-gif", "--window", "0.05", "0.15"]) == 0
     # the XDMF index parses and every DataItem names an existing dataset of the right shape
     snapdir = os.path.join(runs[1], "snapshots")
     root = ET.parse(os.path.join(snapdir, "snapshots.xdmf")).getroot()
     grids = root.findall("./Domain/Grid/Grid")
     assert len(grids) == 7
     times = [float(g.find("Time").get("Value")) for g in grids]
-    assert np.allclose(times, np.arange(7) * 0.05)
+    assert np.allclose(times, np.arange(7) * 0.025)
     for item in root.iter("DataItem"):
         fname, ds = item.text.strip().split(":/")
         with h5py.File(os.path.join(snapdir, fname), "r") as f:

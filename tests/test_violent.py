@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import CASES, ROOT, run_cli
+from conftest import CASES, ROOT, run_cli, run_cli_together
 from sph_petsc.boundary import keep_out_of_solids
 from sph_petsc.config import load_case
 from sph_petsc.output import read_snapshot
@@ -39,19 +39,20 @@ _RUNS = {}
 
 
 def box_pair(tmp_path_factory, projection="consistent"):
-    """The box-baffle sloshing case to 2 s at dt = 1e-3 and 5e-4 s (run once per session):
-    {dt: (velocity noise, pressure RMS, time)}."""
+    """The box-baffle sloshing case to 2 s at dt = 1e-3 and 5e-4 s, the two runs side by side
+    on one rank each (run once per session): {dt: (velocity noise, pressure RMS, time)}."""
     if projection not in _RUNS:
-        res = {}
+        res, outs, args = {}, {}, []
         for dt in (1e-3, 5e-4):
-            out = tmp_path_factory.mktemp(f"box_{projection}_{dt}")
-            proc = run_cli([os.path.join(CASES, "slosh_box_baffle.yaml"), "--out", str(out), "--quiet",
-                            "--set", f"time.dt={dt}", "--set", "time.t_end=2.0", "--set", "time.output_interval=2.0",
-                            "--set", f"physics.projection={projection}"])
+            outs[dt] = out = tmp_path_factory.mktemp(f"box_{projection}_{dt}")
+            args.append([os.path.join(CASES, "slosh_box_baffle.yaml"), "--out", str(out), "--quiet",
+                         "--set", f"time.dt={dt}", "--set", "time.t_end=2.0", "--set", "time.output_interval=2.0",
+                         "--set", f"physics.projection={projection}"])
+        for dt, proc in zip(outs, run_cli_together(args)):
             assert proc.returncode == 0, proc.stderr[-2000:]
-            s = json.loads((out / "summary.json").read_text())
+            s = json.loads((outs[dt] / "summary.json").read_text())
             assert s["config"]["physics"]["projection"] == projection and s["dt"] == dt
-            res[dt] = box_noise(str(out))
+            res[dt] = box_noise(str(outs[dt]))
             assert abs(res[dt][2] - 2.0) < 1e-9
         _RUNS[projection] = res
     return _RUNS[projection]
