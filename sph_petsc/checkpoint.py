@@ -71,41 +71,40 @@ def latest(run_dir):
     return paths[-1] if paths else None
 
 
-def write(comm, run_dir, step, t, parts, extra_rows, state):
+def _counts(chunks):
+    return np.array([len(c) for c in chunks], dtype=np.int64)
+
+
+def write(comm, run_dir, step, t, parts, extra_rows, series, state):
     """Write a checkpoint collectively; rank 0 renames it into place and prunes old ones.
 
-    ``extra_rows``: per-rank 1D arrays stored rank after rank (name -> array);
-    ``state``: a JSON-serialisable dict (the same on every rank, or rank 0's is kept).
+    ``extra_rows``: per-rank 1D arrays stored rank after rank (name -> array), each with
+    its ``<name>_rows``; ``series``: one value per step so far (name -> list, rank 0's is
+    written); ``state``: a JSON-serialisable dict (rank 0's is written).
     """
     h5py = _h5py()
     n = parts.n_owned
-    fields = {"position": parts.x[:n], "velocity": parts.u[:n], "pressure": parts.p[:n],
-              "kind": parts.kind[:n], "gid": parts.pid[:n]}
-    rank, size = comm.Get_rank(), comm.Get_size()
-    gathered = {k: comm.gather(np.ascontiguousarray(v), root=0) for k, v in fields.items()}
-    gathered_extra = {k: comm.gather(np.ascontiguousarray(v), root=0) for k, v in extra_rows.items()}
+    per_rank = {"position": parts.x[:n], "velocity": parts.u[:n], "pressure": parts.p[:n],
+                "kind": parts.kind[:n], "gid": parts.pid[:n], **extra_rows}
+    gathered = {k: comm.gather(np.ascontiguousarray(v), root=0) for k, v in per_rank.items()}
     path = os.path.join(directory(run_dir), f"ckpt_{step:09d}.h5")
-    if rank == 0:
+    if comm.Get_rank() == 0:
         os.makedirs(directory(run_dir), exist_ok=True)
         tmp = path + ".tmp"
         with h5py.File(tmp, "w") as f:
             for name, chunks in gathered.items():
                 f.create_dataset(name, data=np.concatenate(chunks))
-            f.create_dataset("rows", data=np.array([len(c) for c in gathered["pressure"]], dtype=np.int64))
-            for name, chunks in gathered_extra.items():
-                f.create_dataset(name, data=np.concatenate(chunks))
-                f.create_dataset(name + "_rows", data=np.array([len(c) for c in chunks], dtype=np.int64))
-            for name in ("iterations", "dt"):
-                f.create_dataset(name, data=np.asarray(state.pop(name)))
-            f.attrs.update({"time": t, "step": step, "ranks": size, "state": json.dumps(state)})
+                if name not in PARTICLE_FIELDS:
+                    f.create_dataset(name + "_rows", data=_counts(chunks))
+            f.create_dataset("rows", data=_counts(gathered["pressure"]))
+            for name, values in series.items():
+                f.create_dataset(name, data=np.asarray(values))
+            f.attrs.update({"time": t, "step": step, "ranks": comm.Get_size(), "state": json.dumps(state)})
             f.flush()
             os.fsync(f.id.get_vfd_handle())
         os.replace(tmp, path)
         for old in list_checkpoints(run_dir)[:-KEEP]:
             os.remove(old)
-    else:
-        state.pop("iterations", None)
-        state.pop("dt", None)
     comm.Barrier()
     return path
 
@@ -128,20 +127,24 @@ class Checkpoint:
     def case(self):
         return self.state["case"]
 
-    def rows(self, rank=None, name="pressure"):
-        """This rank's rows of a per-rank field (``rank`` None: every row)."""
+    def rows(self, rank=None, *names):
+        """This rank's rows of per-rank fields, in one read of the file (``rank`` None:
+        every row); one array for one name, a tuple for several."""
         h5py = _h5py()
-        key = "rows" if name in PARTICLE_FIELDS else name + "_rows"
+        out = []
         with h5py.File(self.path, "r") as f:
-            counts = f[key][()]
-            if rank is None:
-                return f[name][()]
-            start = int(counts[:rank].sum())
-            return f[name][start:start + int(counts[rank])]
+            for name in names:
+                counts = f["rows" if name in PARTICLE_FIELDS else name + "_rows"][()]
+                if rank is None:
+                    out.append(f[name][()])
+                else:
+                    start = int(counts[:rank].sum())
+                    out.append(f[name][start:start + int(counts[rank])])
+        return out[0] if len(out) == 1 else tuple(out)
 
     def particles(self, rank=None):
         """(x, u, p, kind, gid) of one rank's rows, or of all rows."""
-        return tuple(self.rows(rank, k) for k in PARTICLE_FIELDS)
+        return self.rows(rank, *PARTICLE_FIELDS)
 
 
 # --set keys a resumed run may change: the rest of the case is the checkpoint's

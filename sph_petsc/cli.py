@@ -6,8 +6,8 @@
 This is the only module that initialises PETSc: the arguments argparse does not know are
 handed to ``petsc4py.init`` before anything imports ``petsc4py.PETSc``.  Before anything
 is generated or written, the pre-flight checks (:mod:`sph_petsc.preflight`) refuse a
-case that the ranks' slabs cannot hold, that would not fit in memory (``--force``
-overrides), or whose PETSc options PETSc rejects.
+case that would not fit in memory (``--force`` overrides) or whose PETSc options PETSc
+rejects.
 
 Exit codes: 0 success, 2 bad input (case file, ``--set``, unknown ``--option``, a failed
 pre-flight check: one line, nothing written), 3 a run that stopped on a collective error

@@ -55,6 +55,17 @@ def _option_text(v):
     return str(v)
 
 
+def solver_options(rtol, max_it, petsc_options=None):
+    """The options a PPE solver puts into PETSc's database: the code's defaults, the case's
+    tolerances and ``solver.petsc_options``, and for CG (unless the command line chose
+    another KSP) the stopping test on the true residual."""
+    options = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
+    options.update(petsc_options or {})
+    if PETSc.Options().getString("ksp_type", _option_text(options["ksp_type"])) == "cg":
+        options = dict(CG_DEFAULTS, **options)
+    return options
+
+
 class ScopedOptions:
     """Options that one solver puts into PETSc's options database for the time of a call.
 
@@ -175,11 +186,7 @@ class PPESolver:
         self.systems = 0
         self._backoff = 0            # steps to skip reuse after a stale solve gave up (doubles)
         self._wait = 0
-        defaults = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
-        defaults.update(petsc_options or {})
-        if _option_text(PETSc.Options().getString("ksp_type", _option_text(defaults["ksp_type"]))) == "cg":
-            defaults = dict(CG_DEFAULTS, **defaults)
-        self.options = ScopedOptions(defaults)
+        self.options = ScopedOptions(solver_options(rtol, max_it, petsc_options))
         self._fresh_next = False     # the next solve builds a new KSP and preconditioner
         self.ksp = self._new_ksp()
         self.max_it = self.ksp.getTolerances()[3]   # after the options: -ksp_max_it wins

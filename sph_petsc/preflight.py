@@ -130,12 +130,12 @@ def check_petsc_options(case, petsc_args=()):
     """Refuse options PETSc rejects, naming the option (see the module docstring)."""
     from petsc4py import PETSc
 
-    from .ppe import CODE_DEFAULTS, ScopedOptions
+    from .ppe import ScopedOptions, solver_options
 
     s = case.solver
-    base = dict(CODE_DEFAULTS, ksp_rtol=s.rtol, ksp_max_it=s.max_it)
-    if _ksp_accepts(ScopedOptions(dict(base, **s.petsc_options))):
+    if _ksp_accepts(ScopedOptions(solver_options(s.rtol, s.max_it, s.petsc_options))):
         return
+    base = solver_options(s.rtol, s.max_it)
     opts = PETSc.Options()
     line = command_line_options(list(petsc_args))
     saved = opts.getAll()

@@ -52,6 +52,7 @@ enters as the body force f = (A w^2 sin(wt), -g) (DESIGN.md), and walls are at r
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,8 +72,6 @@ class StepStats:
 
 def _sleeping_barrier(comm, poll=0.01):
     """A barrier that waits in ``time.sleep`` (MPI's own busy-polls a core)."""
-    import time
-
     req = comm.Ibarrier()
     while not req.Test():
         time.sleep(poll)

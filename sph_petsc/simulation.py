@@ -154,8 +154,7 @@ class Simulation:
         phases = st["phase_seconds"]
         self.phases.seconds = dict(phases[self.rank]) if same else \
             {k: max(v[k] for v in phases) for k in phases[0]}
-        guess = ck.rows(self.rank, "ppe_guess") if same else None
-        self.ppe.restore(st["ppe"], guess if same else None, same)
+        self.ppe.restore(st["ppe"], ck.rows(self.rank, "ppe_guess") if same else None, same)
         return parts
 
     def _check(self, local_speed):
@@ -200,9 +199,6 @@ class Simulation:
         """Write a checkpoint of the state at the end of step ``rs.step`` (collective)."""
         elev, probes, snaps = outputs
         with self.phases("output"):
-            for csv_ in (elev, probes):
-                if csv_:
-                    csv_.flush()
             comm = self.comm
             state = {
                 "case": self.case.to_dict(), "petsc_args": self.petsc_args, "n_fluid": self.n_fluid, "n_wall": self.n_wall,
@@ -213,14 +209,16 @@ class Simulation:
                 "ppe": self.ppe.state(),
                 "clock": dict(rs.clock.count), "speed": rs.speed, "limit": rs.limit,
                 "snap_index": rs.snap_index, "snapshots": snaps.files if snaps else [],
+                # the CSVs' lengths after a flush: a resume cuts them back to these
                 "csv_bytes": {"elevation": elev.tell(), "probes": probes.tell() if probes else 0},
                 "max_speed": rs.max_speed, "max_elev": [float(v) for v in rs.max_elev],
                 "cfl_warned": rs.cfl_warned, "next_checkpoint": rs.next_checkpoint,
                 "wall_seconds": rs.wall_before + time.perf_counter() - rs.t_loop,
-                "segments": rs.segments, "iterations": list(rs.iterations), "dt": list(rs.dts),
+                "segments": rs.segments,
             }
-            guess = self.ppe.last_solution()
-            path = checkpoint.write(comm, self.out_dir, rs.step, rs.t, self.parts, {"ppe_guess": guess}, state)
+            path = checkpoint.write(comm, self.out_dir, rs.step, rs.t, self.parts,
+                                    {"ppe_guess": self.ppe.last_solution()},
+                                    {"iterations": rs.iterations, "dt": rs.dts}, state)
             # the preconditioner is not in the file: rebuild it at the next step, as a resumed run will
             self.ppe.rebuild_next()
         rs.last_checkpoint_step = rs.step

@@ -47,7 +47,7 @@ def pytest_collection_modifyitems(config, items):
                 item.add_marker(skip)
 
 
-def _cli_command(args, ranks):
+def cli_command(args, ranks):
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
                OMPI_MCA_rmaps_base_oversubscribe="1")
     for k in [k for k in env if k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_ess", "OMPI_MCA_orte"))]:
@@ -58,7 +58,7 @@ def _cli_command(args, ranks):
 
 def run_cli(args, ranks=1, timeout=600):
     """Run `python -m sph_petsc ARGS` under mpirun with N ranks; return CompletedProcess."""
-    cmd, env = _cli_command(args, ranks)
+    cmd, env = cli_command(args, ranks)
     return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
 
 
@@ -67,7 +67,7 @@ def run_cli_together(arg_lists, timeout=900):
     their CompletedProcesses in order."""
     procs = []
     for args in arg_lists:
-        cmd, env = _cli_command(args, 1)
+        cmd, env = cli_command(args, 1)
         procs.append((cmd, subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                             text=True)))
     done = []

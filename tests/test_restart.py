@@ -5,14 +5,13 @@ import os
 import shutil
 import signal
 import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
 from mpi4py import MPI
 
-from conftest import CASES, ROOT, run_cli
+from conftest import CASES, ROOT, cli_command, run_cli
 from sph_petsc import checkpoint
 from sph_petsc.config import ConfigError, load_case
 from sph_petsc.simulation import Simulation
@@ -23,11 +22,6 @@ from sph_petsc.tools.compare_runs import compare_arrays, compare_csv, final_stat
 DAM = os.path.join(CASES, "dam_break_2d.yaml")
 QUICK = ["particles.spacing=0.01", "time.t_end=0.2", "output.checkpoint_interval=0.05",
          "solver.initial_guess=previous", "output.elevation_interval=0.005"]
-
-
-def _final(run_dir):
-    ck, arrays = final_state(run_dir)
-    return ck, arrays
 
 
 def test_resume_repeats_the_uninterrupted_run_bit_for_bit(shared_tmp, comm):
@@ -51,7 +45,7 @@ def test_resume_repeats_the_uninterrupted_run_bit_for_bit(shared_tmp, comm):
     sb = Simulation(case, comm, b, quiet=True, resume=start).run()
     assert sb["status"] == "ok" and sb["segments"] == 2 and sb["steps"] == sa["steps"]
     if comm.Get_rank() == 0:
-        (ca, xa), (cb, xb) = _final(a), _final(b)
+        (ca, xa), (cb, xb) = final_state(a), final_state(b)
         diffs, bits = compare_arrays(xa, xb)
         assert bits, diffs
         assert ca.step == cb.step and ca.time == cb.time
@@ -100,7 +94,7 @@ def test_resume_on_another_rank_count_agrees_to_round_off(tmp_path):
     os.remove(checkpoint.latest(str(b)))
     r = run_cli(["--resume", str(b), "--quiet"], ranks=2)
     assert r.returncode == 0, r.stderr
-    (ca, xa), (cb, xb) = _final(str(a)), _final(str(b))
+    (ca, xa), (cb, xb) = final_state(str(a)), final_state(str(b))
     assert cb.ranks == 2 and ca.ranks == 1 and ca.step == cb.step
     assert json.loads((b / "summary.json").read_text())["ranks"] == 2
     diffs, _ = compare_arrays(xa, xb)
@@ -109,10 +103,7 @@ def test_resume_on_another_rank_count_agrees_to_round_off(tmp_path):
 
 
 def _mpirun(args, log):
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    for k in [k for k in env if k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_ess", "OMPI_MCA_orte"))]:
-        env.pop(k)
-    cmd = ["mpirun", "-n", "2", "--bind-to", "none", "--quiet", sys.executable, "-m", "sph_petsc"] + args
+    cmd, env = cli_command(args, 2)
     return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
 
 
