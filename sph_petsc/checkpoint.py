@@ -6,8 +6,6 @@ One HDF5 file per checkpoint, ``RUN_DIR/checkpoints/ckpt_<step, 9 digits>.h5``::
                        the owned particles, rank after rank, each rank's rows in the
                        order of its arrays
     /rows      (P,)    owned particles per rank
-    /ppe_guess (M,)    the PPE's last solution, rank after rank (solver.initial_guess)
-    /ppe_guess_rows (P,)
     /iterations, /dt   one entry per step so far (the summary's statistics)
     attrs: time, step, ranks, case (the validated case, JSON), state (JSON, below)
 
@@ -75,17 +73,16 @@ def _counts(chunks):
     return np.array([len(c) for c in chunks], dtype=np.int64)
 
 
-def write(comm, run_dir, step, t, parts, extra_rows, series, state):
+def write(comm, run_dir, step, t, parts, series, state):
     """Write a checkpoint collectively; rank 0 renames it into place and prunes old ones.
 
-    ``extra_rows``: per-rank 1D arrays stored rank after rank (name -> array), each with
-    its ``<name>_rows``; ``series``: one value per step so far (name -> list, rank 0's is
+    ``series``: one value per step so far (name -> list, rank 0's is
     written); ``state``: a JSON-serialisable dict (rank 0's is written).
     """
     h5py = _h5py()
     n = parts.n_owned
     per_rank = {"position": parts.x[:n], "velocity": parts.u[:n], "pressure": parts.p[:n],
-                "kind": parts.kind[:n], "gid": parts.pid[:n], **extra_rows}
+                "kind": parts.kind[:n], "gid": parts.pid[:n]}
     gathered = {k: comm.gather(np.ascontiguousarray(v), root=0) for k, v in per_rank.items()}
     path = os.path.join(directory(run_dir), f"ckpt_{step:09d}.h5")
     if comm.Get_rank() == 0:
@@ -94,8 +91,6 @@ def write(comm, run_dir, step, t, parts, extra_rows, series, state):
         with h5py.File(tmp, "w") as f:
             for name, chunks in gathered.items():
                 f.create_dataset(name, data=np.concatenate(chunks))
-                if name not in PARTICLE_FIELDS:
-                    f.create_dataset(name + "_rows", data=_counts(chunks))
             f.create_dataset("rows", data=_counts(gathered["pressure"]))
             for name, values in series.items():
                 f.create_dataset(name, data=np.asarray(values))
@@ -134,7 +129,7 @@ class Checkpoint:
         out = []
         with h5py.File(self.path, "r") as f:
             for name in names:
-                counts = f["rows" if name in PARTICLE_FIELDS else name + "_rows"][()]
+                counts = f["rows"][()]
                 if rank is None:
                     out.append(f[name][()])
                 else:

@@ -125,7 +125,9 @@ class Solver:
     rtol: float = 1.0e-8              # PPE relative residual tolerance (-ksp_rtol)
     max_it: int = 500                 # PPE iteration limit (-ksp_max_it)
     pc_reuse: int = 10                # reuse the preconditioner for up to this many steps (0 = rebuild each step)
-    initial_guess: Literal["zero", "previous"] = "zero"   # PPE initial guess: zero, or the previous step's p'
+    # PPE initial guess: "previous" starts CG from the last pressure p_n (the consistent
+    # projection solves for p_{n+1}, which differs from p_n by O(dt)); "zero" from zero
+    initial_guess: Literal["zero", "previous"] = "previous"
     petsc_options: dict = field(default_factory=dict)   # further PETSc defaults, e.g. {pc_hypre_boomeramg_strong_threshold: 0.5}
 
 
@@ -289,6 +291,9 @@ class Case:
                               f"{self.physics.density_relaxation_band} must lie in [0, 1)")
         if not 0 < self.solver.rtol < 1:
             raise ConfigError("solver.rtol", f"{self.solver.rtol} must lie in (0, 1)")
+        if self.solver.initial_guess == "previous" and self.physics.projection == "increment":
+            raise ConfigError("solver.initial_guess", "'previous' needs physics.projection: consistent "
+                              "(the increment form solves for p', for which p_n is no guess); use 'zero'")
         if self.solver.pc_reuse < 0:
             raise ConfigError("solver.pc_reuse", f"{self.solver.pc_reuse} must be >= 0")
         if self.solver.max_it < 1:

@@ -170,10 +170,8 @@ def split_csr(indptr, cols, vals, first, last):
 class PPESolver:
     """Assemble and solve A x = b each step with one persistent KSP."""
 
-    def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0, guess_previous=False):
+    def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0):
         self.comm = comm
-        self.guess_previous = guess_previous
-        self._last_sol = None
         self.pc_reuse = pc_reuse
         self._since_setup = 0
         self._its_fresh = None
@@ -202,18 +200,14 @@ class PPESolver:
         d["_layout"] = [int(r) for r in self._layout] if self._layout else None
         return d
 
-    def restore(self, state, last_solution=None, same_layout=True):
+    def restore(self, state, same_layout=True):
         """Continue from :meth:`state`; the next solve builds a fresh preconditioner, as it
         does after the checkpoint in the run that wrote it (:meth:`rebuild_next`)."""
         for k in self._STATE:
             setattr(self, k, state[k])
         lay = state["_layout"]
         self._layout = tuple(lay) if (lay and same_layout) else None
-        self._last_sol = None if last_solution is None else np.array(last_solution, dtype=float)
         self._fresh_next = True
-
-    def last_solution(self):
-        return np.zeros(0) if self._last_sol is None else self._last_sol
 
     def rebuild_next(self):
         """Make the next solve start from a new KSP with a freshly built preconditioner
@@ -253,8 +247,9 @@ class PPESolver:
         self.systems += 1
         return rows
 
-    def solve(self, rhs):
-        """Solve with the last assembled matrix; return (solution, iterations).
+    def solve(self, rhs, guess=None):
+        """Solve with the last assembled matrix from the initial guess ``guess`` (this rank's
+        rows; None = zero); return (solution, iterations).
 
         Raises :class:`SolverError` (on all ranks) if the KSP diverged.
         """
@@ -285,10 +280,10 @@ class PPESolver:
                 self.ksp.destroy()
                 self.ksp = self._new_ksp()
             rebuild, self._fresh_next = True, False
-        warm = self.guess_previous and same_layout and self._last_sol is not None and len(self._last_sol) == len(rhs)
-        if warm:   # the previous step's solution, row for row (rows move only with migration)
-            x.array[:] = self._last_sol
-        self.ksp.setInitialGuessNonzero(bool(warm))
+        warm = guess is not None
+        if warm:
+            x.array[:] = guess
+        self.ksp.setInitialGuessNonzero(warm)
         self.ksp.setOperators(A)
         self.ksp.getPC().setReusePreconditioner(not rebuild)
         self.ksp.setTolerances(max_it=self.max_it if rebuild else self.stale_limit())
@@ -301,8 +296,10 @@ class PPESolver:
             # the stale preconditioner gave up at its leash: rebuild it and solve again
             self.retries += 1
             rebuild = True
-            x.set(0.0)
-            self.ksp.setInitialGuessNonzero(False)
+            if warm:
+                x.array[:] = guess
+            else:
+                x.set(0.0)
             self.ksp.getPC().setReusePreconditioner(False)
             self.ksp.setTolerances(max_it=self.max_it)
             with self.options():
@@ -325,7 +322,6 @@ class PPESolver:
         self._since_setup += 1
         self._its_last = its
         sol = x.array.copy()
-        self._last_sol = sol
         b.destroy()
         x.destroy()
         if reason < 0:

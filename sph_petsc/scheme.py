@@ -194,6 +194,23 @@ class SMACScheme:
             grad_ref = -rho * self._grad_p(nb, parts.p) if self.consistent else None
         return row, own_num, unknown, -p_ref, source, grad_ref
 
+    def _guess(self, parts, unknown, dirichlet):
+        """CG's initial guess on the owned rows (``solver.initial_guess``), or None for zero.
+
+        The consistent projection solves for p_{n+1}, which differs from p_n by O(dt) in a
+        smooth flow, so p_n is the natural guess: CG then only has to remove the residual of
+        the change.  The guess is taken from the particles' own pressure, so it follows them
+        through migration and a checkpoint, and a prescribed row starts at its exact value.
+        """
+        if self.case.solver.initial_guess != "previous":
+            return None
+        n = len(unknown)
+        if not self.full_layout:
+            return parts.p[:n][unknown]
+        g = dirichlet[:n].copy()
+        g[unknown] = parts.p[:n][unknown]
+        return g
+
     def solve(self, parts, nb, rows):
         """p' = p_{n+1} - p_n on owned and ghost rows, and the iteration count."""
         row, own_num, unknown, dirichlet, source, grad_ref = rows
@@ -203,7 +220,7 @@ class SMACScheme:
             self.ppe.assemble(a_ptr, a_cols, a_vals)
             del a_ptr, a_cols, a_vals   # PETSc holds its own copy: free these before the solve
         with self.phases("ppe_solve"):
-            sol, its = self.ppe.solve(rhs)
+            sol, its = self.ppe.solve(rhs, self._guess(parts, unknown, dirichlet))
         with self.phases("operators"):
             p_new = np.zeros(parts.n_total)
             own = p_new[:n]
@@ -324,7 +341,7 @@ class SMACScheme:
             def assemble(self, *a):
                 pass
 
-            def solve(self, rhs):
+            def solve(self, rhs, guess=None):
                 return np.zeros(len(rhs)), 0
 
         class _NoHalo:   # the copy has no ghosts and stays where it is

@@ -106,7 +106,7 @@ class Simulation:
                                         weight=particle_work)
         self.phases = Phases()
         s = case.solver
-        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.pc_reuse, s.initial_guess == "previous")
+        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.pc_reuse)
         self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
         if self.resume is None:
             a, b = self.decomp.slab
@@ -154,7 +154,7 @@ class Simulation:
         phases = st["phase_seconds"]
         self.phases.seconds = dict(phases[self.rank]) if same else \
             {k: max(v[k] for v in phases) for k in phases[0]}
-        self.ppe.restore(st["ppe"], ck.rows(self.rank, "ppe_guess") if same else None, same)
+        self.ppe.restore(st["ppe"], same)
         return parts
 
     def _check(self, local_speed):
@@ -217,7 +217,6 @@ class Simulation:
                 "segments": rs.segments,
             }
             path = checkpoint.write(comm, self.out_dir, rs.step, rs.t, self.parts,
-                                    {"ppe_guess": self.ppe.last_solution()},
                                     {"iterations": rs.iterations, "dt": rs.dts}, state)
             # the preconditioner is not in the file: rebuild it at the next step, as a resumed run will
             self.ppe.rebuild_next()

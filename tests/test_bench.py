@@ -37,12 +37,12 @@ def test_reused_preconditioner_and_warm_start_give_the_same_solutions():
     rebuild rule (+3 iterations) fired every other step."""
     sols = {}
     for reuse, warm in ((0, False), (5, False), (5, True)):
-        s = PPESolver(MPI.COMM_WORLD, rtol=1e-12, max_it=1000, pc_reuse=reuse, guess_previous=warm)
+        s = PPESolver(MPI.COMM_WORLD, rtol=1e-12, max_it=1000, pc_reuse=reuse)
         out = []
         for k in range(12):
             ptr, cols, vals, lo, hi = laplacian_1d(400, 0.01 * (1 + 0.02 * (k % 3)))
             s.assemble(ptr, cols, vals)
-            x, its = s.solve(np.sin(0.05 * np.arange(lo, hi)) + 0.01 * k)
+            x, its = s.solve(np.sin(0.05 * np.arange(lo, hi)) + 0.01 * k, out[-1] if warm and out else None)
             out.append(x)
         sols[(reuse, warm)] = np.concatenate(out)
         if reuse:
