@@ -38,7 +38,7 @@ def velocity_deviation(x, u, h, alpha, vol):
     ip, ind = neighbour_lists(x, n, 2 * h, np.arange(n))
     dim = x.shape[1]
     kernel = op.Kernel(dim, vol ** (1.0 / dim), h)
-    wk = op.Neighbourhood(x, np.zeros(n, dtype=np.int8), n, ip, ind, kernel).geo.pairs[0]
+    wk = op.Neighbourhood(x, np.zeros(n, dtype=np.int8), n, ip, ind, kernel).geo.pairs.wk
     row = np.repeat(np.arange(n), np.diff(ip))
     w0 = w(0.0, h, alpha)
     den = w0 + np.bincount(row, weights=wk, minlength=n)

@@ -47,3 +47,20 @@ def dwdr(r, h, alpha):
         t = 2.0 - z
         return -alpha / h * 0.75 * t * t
     return 0.0
+
+
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
+def w_dwdr(z, alpha, inv_h):
+    """(W, dW/dr) at z = r/h in one evaluation, without branches (the pair loops need both,
+    and a branch on z < 1 is mispredicted for about a third of the pairs):
+
+        W = alpha (a^3 / 4 - b^3),   dW/dr = (alpha / h) (3 b^2 - 3 a^2 / 4),
+        a = max(2 - z, 0),  b = max(1 - z, 0),
+
+    which expands to the two pieces of :func:`w` and :func:`dwdr` on z < 1 and 1 <= z < 2.
+    """
+    a = max(2.0 - z, 0.0)
+    b = max(1.0 - z, 0.0)
+    a2 = a * a
+    b2 = b * b
+    return alpha * (0.25 * a2 * a - b2 * b), alpha * inv_h * (3.0 * b2 - 0.75 * a2)

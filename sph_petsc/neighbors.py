@@ -128,6 +128,22 @@ def _prepare(x, pid, radius):
     return lo_cell, ncell, start, order, _cell_sorted(x, order)
 
 
+def cell_order(x, pid, radius):
+    """The permutation that puts particles in the order of a neighbour scan: by cell of
+    the grid of :class:`NeighbourSearch` (lexicographic in the cell indices along x, y,
+    z), and by pid within a cell.
+
+    Stored in this order, a rank's particles meet every scan of a neighbour row in
+    increasing index, so the PPE rows built from the scan come out sorted by column (one
+    adaptive insertion sort pass, :func:`sph_petsc.operators.ppe_blocks`), and the
+    neighbours of a particle lie close together in memory.  The SPH sums do not change:
+    their order is the scan's, which depends on positions and pids only.
+    """
+    if len(x) == 0:
+        return np.zeros(0, dtype=np.int64)
+    return _prepare(x, pid, radius)[3]
+
+
 class NeighbourSearch:
     """Builds neighbour CSR lists; remembers the last pair count to size the next one."""
 

@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .kernels import SUPPORT, dwdr, normalisation, w
+from .kernels import SUPPORT, dwdr, normalisation, w, w_dwdr
 
 class Kind(IntEnum):
     """Particle kinds (``Particles.kind``)."""
@@ -37,7 +37,7 @@ class Row(IntEnum):
 
 # plain ints for the compiled kernels (Numba reads module globals as constants)
 FLUID, WALL = int(Kind.FLUID), int(Kind.WALL)
-EXCLUDED = int(Row.EXCLUDED)
+DIRICHLET, EXCLUDED = int(Row.DIRICHLET), int(Row.EXCLUDED)
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
@@ -60,14 +60,22 @@ def brookshaw_factor(r, h, alpha, eta2):
     return -2.0 * r * dwdr(r, h, alpha) / (r * r + eta2)
 
 
+class Pairs(NamedTuple):
+    """Per neighbour CSR entry k = (i, j), the kernel weights every operator reads."""
+    wk: np.ndarray          # W_ij
+    gk: np.ndarray          # V_j W'(r_ij) / r_ij: grad_i W_ij V_j = gk r_ij
+    fk: np.ndarray          # V_j F_ij (brookshaw_factor), the Laplacian's pair weight
+
+
 class Geometry(NamedTuple):
     """What the step needs from the positions alone (:func:`geometry`)."""
-    pairs: tuple            # (W_ij, V_j W'(r)/r, V_j F_ij) per neighbour CSR entry
+    pairs: Pairs            # the kernel weights of each pair
     density: np.ndarray     # n_i = W(0) + sum_j W_ij
     asymmetry: np.ndarray   # s_i = h |sum_j V_j grad_i W_ij|
     grad_c: np.ndarray      # grad C_i with the anti-clustering factor (shifting)
     lmat: np.ndarray        # L_i = B_i^-1 (kernel correction)
     fluid_neighbours: np.ndarray   # number of fluid neighbours j of each row
+    moment: np.ndarray      # m_i = sum_j V_j F_ij (x_j - x_i), the Laplacian's first moment
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -86,8 +94,11 @@ def _geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
     grad_c = np.zeros((n_rows, dim))
     lmat = np.empty((n_rows, dim, dim))
     n_fluid = np.zeros(n_rows, dtype=np.int32)
+    moment = np.empty((n_rows, dim))
     b = np.zeros((dim, dim))
     w0 = w(0.0, h, alpha)
+    inv_h = 1.0 / h
+    inv_w_dx = 1.0 / w_dx
     for i in range(n_rows):
         xi, yi = x[i, 0], x[i, 1]
         zi = x[i, 2] if three else 0.0
@@ -95,21 +106,27 @@ def _geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
         gx = gy = gz = 0.0          # sum_j V_j grad_i W_ij
         cx = cy = cz = 0.0          # the same with the anti-clustering factor
         bxx = bxy = bxz = byy = byz = bzz = 0.0   # -B_i = sum_j V_j W'/r r r^T
+        mx = my = mz = 0.0          # sum_j V_j F_ij r_ij = -m_i
         nf = 0
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
             rx = xi - x[j, 0]
             ry = yi - x[j, 1]
             rz = zi - x[j, 2] if three else 0.0
-            r = np.sqrt(rx * rx + ry * ry + rz * rz)
-            wv = w(r, h, alpha)
-            d = dwdr(r, h, alpha)
-            f = vol * d / r
+            r2 = rx * rx + ry * ry + rz * rz
+            r = np.sqrt(r2)
+            wv, d = w_dwdr(r * inv_h, alpha, inv_h)
+            q2 = r2 + eta2
+            inv = 1.0 / (r * q2)    # one division for 1/r = q2 inv and 1/q2 = r inv
+            f = vol * d * (q2 * inv)
             wk[k] = wv
             gk[k] = f
-            fk[k] = vol * (-2.0 * r * d / (r * r + eta2))
+            fv = vol * (-2.0 * r * d * (r * inv))
+            fk[k] = fv
+            mx += fv * rx
+            my += fv * ry
             s += wv
-            q = wv / w_dx
+            q = wv * inv_w_dx
             fc = f * (1.0 + 0.2 * q * q * q * q)
             gx += f * rx
             gy += f * ry
@@ -119,6 +136,7 @@ def _geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
             bxy += f * rx * ry
             byy += f * ry * ry
             if three:
+                mz += fv * rz
                 gz += f * rz
                 cz += fc * rz
                 bxz += f * rx * rz
@@ -140,7 +158,11 @@ def _geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
             b[2, 2] = -bzz
         _inverse_or_identity(b, lmat[i])
         n_fluid[i] = nf
-    return (wk, gk, fk), dens, asym, grad_c, lmat, n_fluid
+        moment[i, 0] = -mx
+        moment[i, 1] = -my
+        if three:
+            moment[i, 2] = -mz
+    return wk, gk, fk, dens, asym, grad_c, lmat, n_fluid, moment
 
 
 class Kernel:
@@ -174,14 +196,17 @@ class Neighbourhood:
     * ``lmat``: L_i = B_i^-1, B_i = sum_j V_j grad_i W_ij (x) (x_j - x_i) (Bonet & Lok
       1999), with which sum_j V_j (f_j - f_i) L_i grad_i W_ij is exact for linear f;
       where B_i is near-singular (|det| < 1e-3, few neighbours) L_i = I;
-    * ``fluid_neighbours``: the number of fluid neighbours of each row.
+    * ``fluid_neighbours``: the number of fluid neighbours of each row;
+    * ``moment``: m_i = sum_j V_j F_ij (x_j - x_i), the first moment of the Laplacian's
+      pair weights (zero where the support is full and symmetric; :func:`ppe_blocks`).
     """
 
     def __init__(self, x, kind, n, indptr, indices, kernel):
         self.x, self.kind, self.n = x, kind, n
         self.indptr, self.indices, self.kernel = indptr, indices, kernel
         k = kernel
-        self.geo = Geometry(*_geometry(x, kind, n, indptr, indices, k.h, k.alpha, k.vol, k.eta2, k.w_dx))
+        wk, gk, fk, *rest = _geometry(x, kind, n, indptr, indices, k.h, k.alpha, k.vol, k.eta2, k.w_dx)
+        self.geo = Geometry(Pairs(wk, gk, fk), *rest)
 
     @cached_property
     def fluid(self):
@@ -228,7 +253,7 @@ def pressure_acceleration(nb, p, rho):
     gradient does not match the PPE Laplacian, and the projection amplifies the divergence
     there (docs/alternatives.md; tests/test_operators.py).  ``L_i`` is the Neighbourhood's ``lmat``.  Evaluated on fluid rows only.
     """
-    return _pressure_acceleration(nb.x, p, nb.kind, nb.geo.lmat, *nb.csr, nb.geo.pairs[1], rho)
+    return _pressure_acceleration(nb.x, p, nb.kind, nb.geo.lmat, *nb.csr, nb.geo.pairs.gk, rho)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -265,7 +290,7 @@ def viscous_acceleration(nb, u, nu):
     DESIGN).  Wall particles enter with the velocity of :func:`wall_viscous_velocity`
     (no-slip or free-slip), which the caller puts into ``u``.
     """
-    return _viscous_acceleration(u, nb.kind, *nb.csr, nb.geo.pairs[2], nu)
+    return _viscous_acceleration(u, nb.kind, *nb.csr, nb.geo.pairs.fk, nu)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -312,7 +337,7 @@ def wall_viscous_velocity(nb, u, no_slip):
     unchanged.  ``u``: owned rows then ghosts (the sum reads ghost fluid); the result has the
     owned rows only, so the caller refreshes the ghosts before the viscous sum.
     """
-    return _wall_viscous_velocity(nb.x, u, nb.kind, *nb.csr, nb.geo.pairs[0], bool(no_slip))
+    return _wall_viscous_velocity(nb.x, u, nb.kind, *nb.csr, nb.geo.pairs.wk, bool(no_slip))
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
@@ -393,7 +418,7 @@ def divergence(nb, u):
     L_i as the pressure gradient, so that div(grad) matches the PPE Laplacian for smooth
     fields.
     """
-    return _divergence(nb.x, u, nb.geo.lmat, *nb.csr, nb.geo.pairs[1])
+    return _divergence(nb.x, u, nb.geo.lmat, *nb.csr, nb.geo.pairs.gk)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -435,7 +460,7 @@ def wall_rhs(nb, p, rho, force):
 
     Returns that sum divided by V (``ppe_rows`` multiplies by V) for wall rows, 0 else.
     """
-    return _wall_rhs(nb.x, p, nb.kind, *nb.csr, nb.geo.pairs[2], rho, np.asarray(force, dtype=np.float64))
+    return _wall_rhs(nb.x, p, nb.kind, *nb.csr, nb.geo.pairs.fk, rho, np.asarray(force, dtype=np.float64))
 
 
 def wall_contact(nb, u, r_contact):
@@ -613,7 +638,7 @@ def shift_correction(nb, u, p, dr, correct_p):
     free surface, whose p = 0 is a boundary condition).  Returns (du, dp) for the owned rows.
     Off by default (``physics.shifting_correction``; docs/alternatives.md).
     """
-    return _shift_correction(nb.x, u, p, nb.kind, nb.geo.lmat, dr, correct_p, *nb.csr, nb.geo.pairs[1])
+    return _shift_correction(nb.x, u, p, nb.kind, nb.geo.lmat, dr, correct_p, *nb.csr, nb.geo.pairs.gk)
 
 
 def touches(nb, flag):
@@ -649,13 +674,30 @@ def _laplacian(f, n_rows, indptr, indices, fk):
 
 def laplacian(nb, f):
     """lap f_i = sum_j V_j F_ij (f_j - f_i): the operator whose negative the PPE assembles."""
-    return _laplacian(f, *nb.csr, nb.geo.pairs[2])
+    return _laplacian(f, *nb.csr, nb.geo.pairs.fk)
+
+
+@njit(cache=True, inline="always")
+def _sort_segment(cols, vals, a, b):
+    """Insertion sort of cols[a:b] (vals alongside).  Adaptive: O(b - a) on a sorted
+    segment, which is what a row of particles stored in cell order gives
+    (:func:`sph_petsc.neighbors.cell_order`), plus one move per inversion."""
+    for k in range(a + 1, b):
+        c, v = cols[k], vals[k]
+        m = k - 1
+        while m >= a and cols[m] > c:
+            cols[m + 1] = cols[m]
+            vals[m + 1] = vals[m]
+            m -= 1
+        cols[m + 1] = c
+        vals[m + 1] = v
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, indptr, indices, fk, vol,
-              grad_ref):
-    """The kernel of :func:`ppe_rows` (see there)."""
+def _ppe_blocks(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, indptr, indices, fk, vol,
+                grad_ref, first, last):
+    """The kernel of :func:`ppe_blocks` (see there): a counting pass (integers only) for
+    the exact sizes, then one pass that writes both blocks and the right-hand side."""
     dim = x.shape[1]
     consistent = grad_ref.shape[0] == n_rows
     full = fixed_diag > 0.0
@@ -663,60 +705,77 @@ def _ppe_rows(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, 
     for i in range(n_rows):
         if row[i] >= 0 or full:
             n_unknown += 1
-    indptr_a = np.zeros(n_unknown + 1, dtype=np.int64)
+    di = np.zeros(n_unknown + 1, dtype=np.int32)
+    oi = np.zeros(n_unknown + 1, dtype=np.int32)
     r_i = 0
     for i in range(n_rows):
-        if row[i] < 0:
-            if full:
-                indptr_a[r_i + 1] = indptr_a[r_i] + 1
-                r_i += 1
+        nd, no = 1, 0
+        if row[i] >= 0:
+            wall_i = kind[i] == WALL
+            for k in range(indptr[i], indptr[i + 1]):
+                j = indices[k]
+                c = row[j]
+                if c >= 0 and not (wall_i and kind[j] == WALL):
+                    if first <= c < last:
+                        nd += 1
+                    else:
+                        no += 1
+        elif not full:
             continue
-        m = 1
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            if row[j] >= 0 and not (kind[i] == WALL and kind[j] == WALL):
-                m += 1
-        indptr_a[r_i + 1] = indptr_a[r_i] + m
+        di[r_i + 1] = di[r_i] + nd
+        oi[r_i + 1] = oi[r_i] + no
         r_i += 1
-    cols = np.empty(indptr_a[-1], dtype=np.int32)
-    vals = np.empty(indptr_a[-1])
+    dj = np.empty(di[n_unknown], dtype=np.int32)
+    da = np.empty(di[n_unknown])
+    oj = np.empty(oi[n_unknown], dtype=np.int32)
+    oa = np.empty(oi[n_unknown])
     rhs = np.empty(n_unknown)
     r_i = 0
     for i in range(n_rows):
-        base = indptr_a[r_i]
+        pd = di[r_i]
         if row[i] < 0:
             if full:   # a prescribed value as an identity row scaled like the others
-                cols[base] = own_num[i]
-                vals[base] = fixed_diag
+                dj[pd] = own_num[i] - first
+                da[pd] = fixed_diag
                 rhs[r_i] = fixed_diag * dirichlet[i]
                 r_i += 1
             continue
-        cols[base] = own_num[i]
+        dj[pd] = own_num[i] - first
+        md, mo = pd + 1, oi[r_i]
+        wall_i = kind[i] == WALL
         diag = 0.0
         b = vol * rhs_source[i]
-        m = 1
         for k in range(indptr[i], indptr[i + 1]):
             j = indices[k]
-            if row[j] == EXCLUDED or (kind[i] == WALL and kind[j] == WALL):
+            c = row[j]
+            if c == EXCLUDED or (wall_i and kind[j] == WALL):
                 continue
             a = vol * fk[k]
             diag += a
-            if consistent and kind[i] == FLUID:   # - a_ij (x_j - x_i) . grad p_i
+            if consistent and not wall_i:   # - a_ij (x_j - x_i) . grad p_i
                 for d in range(dim):
                     b -= a * (x[j, d] - x[i, d]) * grad_ref[i, d]
-            if row[j] >= 0:
-                cols[base + m] = row[j]
-                vals[base + m] = -a
-                m += 1
+            if c >= 0:
+                if first <= c < last:
+                    dj[md] = c - first
+                    da[md] = -a
+                    md += 1
+                else:
+                    oj[mo] = c
+                    oa[mo] = -a
+                    mo += 1
             else:
                 b += a * dirichlet[j]
-        vals[base] = diag
+        da[pd] = diag
         rhs[r_i] = b
+        _sort_segment(dj, da, pd, md)
+        _sort_segment(oj, oa, oi[r_i], mo)
         r_i += 1
-    return indptr_a, cols, vals, rhs
+    return (di, dj, da), (oi, oj, oa), rhs
 
-def ppe_rows(nb, row, dirichlet, rhs_source, own_num=None, fixed_diag=0.0, grad_ref=None):
-    """Local CSR (global column numbers) of A p' = b, A = -V_i lap, symmetric positive definite.
+
+def ppe_blocks(nb, row, dirichlet, rhs_source, first, last, own_num=None, fixed_diag=0.0, grad_ref=None):
+    """This rank's rows of A p' = b, A = -V_i lap, symmetric positive definite.
 
     ``row[j]`` is the global PPE unknown number of local particle j, -1 for a Dirichlet
     particle (free surface: p' = ``dirichlet[j]``) and -2 for a particle outside the
@@ -729,7 +788,7 @@ def ppe_rows(nb, row, dirichlet, rhs_source, own_num=None, fixed_diag=0.0, grad_
     a_ij = a_ji bit for bit (it depends on |r_ij| and the product V_i V_j only), so A is
     symmetric across ranks; every row with a Dirichlet neighbour is strictly diagonally
     dominant, which makes A positive definite on every component that touches the surface.
-    The diagonal is stored first in each row.
+    Each row is sorted by column.
 
     ``grad_ref`` (fluid rows, optional): the linear-consistency correction of the pair
     Laplacian, b_i -= sum_j a_ij (x_j - x_i) . grad_ref_i.  For a linear field
@@ -749,10 +808,24 @@ def ppe_rows(nb, row, dirichlet, rhs_source, own_num=None, fixed_diag=0.0, grad_
     migrate, and a preconditioner can be reused from step to step.  A wall row couples to fluid particles only
     (no wall-wall pairs): it is the symmetric, implicit form of a wall pressure
     extrapolated from the fluid, see :func:`wall_rhs`.
+
+    The rows are returned split as PETSc's MPIAIJ stores them: the "diagonal" block
+    (columns this rank owns, [first, last), numbered from 0) and the "off-diagonal"
+    block (global columns), each as (indptr, cols, vals) with int32 indices, every row
+    sorted by column, and the right-hand side: ``(diag, offdiag, rhs)``.
     """
     if own_num is None:
         own_num = row[:nb.n]
     if grad_ref is None:
         grad_ref = np.zeros((0, nb.x.shape[1]))
-    return _ppe_rows(nb.x, nb.kind, row, own_num, float(fixed_diag), dirichlet, rhs_source, *nb.csr,
-                     nb.geo.pairs[2], nb.kernel.vol, grad_ref)
+    return _ppe_blocks(nb.x, nb.kind, row, own_num, float(fixed_diag), dirichlet, rhs_source, *nb.csr,
+                       nb.geo.pairs.fk, nb.kernel.vol, grad_ref, int(first), int(last))
+
+
+def ppe_rows(nb, row, dirichlet, rhs_source, own_num=None, fixed_diag=0.0, grad_ref=None):
+    """The rows of :func:`ppe_blocks` as one local CSR with global column numbers:
+    (indptr, cols, vals, rhs), each row sorted by column."""
+    (ptr, cols, vals), _, rhs = ppe_blocks(nb, row, dirichlet, rhs_source, 0, np.iinfo(np.int64).max, own_num,
+                                           fixed_diag, grad_ref)
+    return ptr, cols, vals, rhs
+

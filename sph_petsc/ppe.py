@@ -221,7 +221,19 @@ class PPESolver:
         return ksp
 
     def assemble(self, indptr, cols, vals):
-        """Build the distributed matrix from this rank's rows (global column numbers).
+        """Build the distributed matrix from this rank's rows, given as CSR with global
+        column numbers (split into PETSc's blocks by :func:`split_csr`); see
+        :meth:`assemble_blocks`."""
+        n = len(indptr) - 1
+        first = self.comm.exscan(n) or 0
+        di, dj, da, oi, oj, oa = split_csr(indptr, cols, vals, first, first + n)
+        return self.assemble_blocks((di, dj, da), (oi, oj, oa))
+
+    def assemble_blocks(self, diag, offdiag):
+        """Build the distributed matrix from this rank's rows split as MPIAIJ stores them:
+        ``diag`` = (indptr, cols, vals) of the columns this rank owns (numbered from 0),
+        ``offdiag`` the same with global columns; int32 indices, rows sorted by column.
+        The arrays are handed to PETSc without a copy.
 
         Without preconditioner reuse the KSP is replaced by a new one first, which frees the
         last step's BoomerAMG hierarchy and matrix before the new matrix is built: the peak
@@ -234,10 +246,8 @@ class PPESolver:
             self.ksp = self._new_ksp()
         if self.A is not None:
             self.A.destroy()
-        n = len(indptr) - 1
-        first = self.comm.exscan(n) or 0
-        di, dj, da, oi, oj, oa = split_csr(indptr, cols, vals, first, first + n)
-        csr = (di, dj, da) if self.comm.size == 1 else ((di, dj, da), (oi, oj, oa))
+        n = len(diag[0]) - 1
+        csr = diag if self.comm.size == 1 else (diag, offdiag)
         A = PETSc.Mat().createAIJWithArrays(size=((n, None), (n, None)), csr=csr, comm=self.comm)
         A.setOption(PETSc.Mat.Option.SYMMETRIC, True)   # (created assembled)
         A.setOption(PETSc.Mat.Option.SPD, True)
@@ -246,6 +256,17 @@ class PPESolver:
         self.rows_assembled += rows
         self.systems += 1
         return rows
+
+    def _reuse_expired(self):
+        """The reuse rule: a kept preconditioner serves pc_reuse solves, unless a solve with
+        it took more than 3 iterations beyond the fresh count, or a stale solve gave up
+        lately (the back-off)."""
+        return self._since_setup >= self.pc_reuse or self._its_last > self._its_fresh + 3 or self._wait > 0
+
+    def rebuild_due(self):
+        """Whether the next solve builds a new preconditioner whatever its matrix (the same
+        on every rank; PETSc is not asked)."""
+        return self.pc_reuse == 0 or self._its_fresh is None or self._fresh_next or self._reuse_expired()
 
     def solve(self, rhs, guess=None):
         """Solve with the last assembled matrix from the initial guess ``guess`` (this rank's
@@ -273,7 +294,7 @@ class PPESolver:
             self._layout = layout
         elif self.pc_reuse > 0 and self._its_fresh is not None:
             # keep the preconditioner for pc_reuse steps, unless it has become much worse
-            rebuild = self._since_setup >= self.pc_reuse or self._its_last > self._its_fresh + 3 or self._wait > 0
+            rebuild = self._reuse_expired()
             self._wait = max(0, self._wait - 1)
         if self._fresh_next:   # after a checkpoint (see rebuild_next)
             if self.pc_reuse > 0 and same_layout:

@@ -6,8 +6,10 @@
     move             x_{n+1} = x_n + dt u_{n+1}          (symplectic Euler)
 
 ``SMACScheme.step`` runs, in order: exchange (migration, halo), relations (neighbours and
-the geometric sums), free surface, predictor, PPE source, solve, corrector, guards, shift,
-move (``STAGES``).
+the geometric sums), free surface, predictor, PPE system, solve, corrector, guards (with
+the shift), shift correction (optional), move.  Each stage's sums over the pairs are one
+compiled pass (:mod:`sph_petsc.fused`), and a halo update separates two stages that read
+each other's results on the ghosts.
 
 Projection (``physics.projection``)
     ``consistent`` (default).  In SPH the PPE's pair Laplacian L (Cummins & Rudman 1999,
@@ -54,13 +56,18 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
-from . import boundary, operators as op
-from .neighbors import NeighbourSearch
+from . import boundary, fused, operators as op
+from .neighbors import NeighbourSearch, cell_order
 
-STAGES = ("exchange", "relations", "free_surface", "predictor", "ppe_source", "solve", "corrector",
-          "guards", "shift", "move")
+
+
+class PPERows(NamedTuple):
+    """Which owned rows the PPE solved for, and the prescribed values (per local particle)."""
+    unknown: np.ndarray     # owned particles whose pressure is a PPE unknown
+    dirichlet: np.ndarray   # p' of the prescribed (free-surface) particles
 
 
 @dataclass
@@ -113,11 +120,31 @@ class SMACScheme:
 
     # -- stages ----------------------------------------------------------------------
     def exchange(self, parts):
+        """Migration and rebalance, the owned particles in cell order when their PPE rows
+        are renumbered anyway (see :meth:`_renumber`), then the halo."""
         with self.phases("halo"):
+            moved = (self.decomp.n_migrations, self.decomp.n_rebalance)
             parts = self.decomp.migrate(parts)
             parts = self.decomp.maybe_rebalance(parts, self.dx / 4)
+            moved = moved != (self.decomp.n_migrations, self.decomp.n_rebalance)
+        with self.phases("neighbours"):
+            if self._renumber(moved):
+                parts = parts.select(cell_order(parts.x, parts.pid, self.neighbours.radius))
+                self.ppe.rebuild_next()
+        with self.phases("halo"):
             self.decomp.exchange_halo(parts)
         return parts
+
+    def _renumber(self, moved):
+        """Whether to put the owned particles in cell order this step (collective).
+
+        Their order is the PPE's row order.  A preconditioner kept from an earlier step
+        belongs to the rows as they were numbered then, so the order changes only when
+        the preconditioner is rebuilt anyway: every step without reuse, else when particles
+        migrated (the rows changed) or the reuse rule asks for a new one.  In between the
+        particles leave their cells slowly, and the rows need a few more sorting moves.
+        """
+        return moved or self.ppe.rebuild_due()
 
     def relations(self, parts):
         n = parts.n_owned
@@ -130,49 +157,47 @@ class SMACScheme:
         """Row code per owned particle (boundary.classify): UNKNOWN, DIRICHLET or EXCLUDED."""
         phys = self.case.physics
         g = nb.geo
-        return boundary.classify(nb.kind[:nb.n], g.density, g.asymmetry, self.n0, phys.free_surface_threshold,
-                                 phys.free_surface_asymmetry, g.fluid_neighbours, phys.free_surface_asymmetry_density)
-
-    def _grad_p(self, nb, p):
-        """-(1/rho) G p on the owned fluid rows (operators.pressure_acceleration)."""
-        return op.pressure_acceleration(nb, p, self.rho)
+        with self.phases("operators"):
+            return boundary.classify(nb.kind[:nb.n], g.density, g.asymmetry, self.n0, phys.free_surface_threshold,
+                                     phys.free_surface_asymmetry, g.fluid_neighbours,
+                                     phys.free_surface_asymmetry_density)
 
     def predictor(self, parts, nb, t, dt):
-        """u* (owned and ghost rows; ghosts are refreshed in ``ppe_source``)."""
-        fluid, n = nb.fluid, nb.n
-        acc = np.zeros((n, self.dim)) if self.consistent else self._grad_p(nb, parts.p)
+        """u* on the owned rows (ghosts: see ``ppe_system``) and G p_n (fused.predict)."""
+        u_visc = parts.u
         if self.nu > 0:
-            u_visc = parts.u.copy()   # walls carry the no-slip / free-slip velocity (physics.wall_slip)
-            u_visc[:n] = op.wall_viscous_velocity(nb, parts.u, self.case.physics.wall_slip == "no_slip")
+            with self.phases("operators"):   # walls carry the no-slip / free-slip velocity (physics.wall_slip)
+                u_visc = parts.u.copy()
+                u_visc[:nb.n] = op.wall_viscous_velocity(nb, parts.u, self.case.physics.wall_slip == "no_slip")
             with self.phases("halo"):
                 self.decomp.update_ghosts(u_visc)
-            acc += op.viscous_acceleration(nb, u_visc, self.nu)
-        f = self.body_force(t)
-        acc[fluid] += f
-        u_star = parts.u.copy()
-        u_star[:n][fluid] += dt * acc[fluid]
-        if self.consistent:   # walls carry the body force in the source (module docstring)
-            u_star[:n][~fluid] += dt * f
-        return u_star
+        with self.phases("operators"):
+            g = nb.geo
+            return fused.predict(nb.x, parts.u, u_visc, parts.p, nb.kind, g.lmat, *nb.csr, g.pairs.gk, g.pairs.fk,
+                                 self.nu, self.rho, self.body_force(t), dt, self.consistent)
 
     def _numbering(self, code):
-        """Global PPE numbers of the owned rows and the row code of every local particle."""
+        """Global PPE numbers of the owned rows: (unknown, own_num, first, count), the
+        unknown rows, each owned particle's row number (-1: none), and this rank's range
+        of rows [first, first + count)."""
         n = len(code)
         unknown = code == boundary.UNKNOWN
         if self.full_layout:   # one PPE row per owned particle (identity rows for prescribed ones)
+            count = n
             offset = self.comm.exscan(n) or 0
             own_num = offset + np.arange(n, dtype=np.int64)
         else:                  # unknowns only
-            n_unknown = int(unknown.sum())
-            offset = self.comm.exscan(n_unknown) or 0
+            count = int(unknown.sum())
+            offset = self.comm.exscan(count) or 0
             own_num = np.full(n, -1, dtype=np.int64)
-            own_num[unknown] = offset + np.arange(n_unknown)
-        return unknown, own_num
+            own_num[unknown] = offset + np.arange(count)
+        return unknown, own_num, offset, count
 
-    def ppe_source(self, parts, nb, code, u_star, t, dt):
-        """The PPE rows' data: (row, own_num, unknown, dirichlet, source, grad_ref)."""
-        n, fluid, rho = nb.n, nb.fluid, self.rho
-        unknown, own_num = self._numbering(code)
+    def ppe_system(self, parts, nb, code, u_star, grad_p, t, dt):
+        """The PPE rows (fused.ppe_system) and what the solve needs to map its solution
+        back: (PPERows, (diag block, off-diagonal block, rhs))."""
+        n, rho, phys = nb.n, self.rho, self.case.physics
+        unknown, own_num, first, count = self._numbering(code)
         row = np.empty(parts.n_total, dtype=np.float64)
         row[:n] = code
         row[:n][unknown] = own_num[unknown]
@@ -180,21 +205,19 @@ class SMACScheme:
             self.decomp.update_ghosts(u_star, row)
         with self.phases("operators"):
             row = row.astype(np.int64)
-            source = -(rho / dt) * op.divergence(nb, u_star)
-            tau = self.case.physics.density_relaxation_time
-            if tau > 0:   # only where the support is full, and beyond the dead band (docstring)
-                full = fluid & ~op.touches(nb, row == boundary.DIRICHLET)
-                dev = 1.0 - nb.geo.density[full] / self.n0
-                band = self.case.physics.density_relaxation_band
-                dev = np.sign(dev) * np.maximum(np.abs(dev) - band, 0.0)
-                source[full] -= rho / (dt * tau) * dev      # alpha = dt / tau
             p_ref = np.zeros_like(parts.p) if self.consistent else parts.p
-            walls = ~fluid
-            source[walls] = op.wall_rhs(nb, p_ref, rho, self.body_force(t + dt))[walls]
-            grad_ref = -rho * self._grad_p(nb, parts.p) if self.consistent else None
-        return row, own_num, unknown, -p_ref, source, grad_ref
+            dirichlet = -p_ref
+            tau = phys.density_relaxation_time
+            g = nb.geo
+            k = self.kernel
+            system = fused.ppe_system(
+                nb.x, u_star, p_ref, nb.kind, row, own_num, self.fixed_diag, dirichlet, g.lmat, g.density, g.moment,
+                grad_p if self.consistent else np.zeros((0, self.dim)), *nb.csr, g.pairs.gk, g.pairs.fk, k.vol, rho,
+                dt, 1.0 / tau if tau > 0 else 0.0, phys.density_relaxation_band, self.n0, self.body_force(t + dt),
+                first, first + count)
+        return PPERows(unknown, dirichlet), system
 
-    def _guess(self, parts, unknown, dirichlet):
+    def _guess(self, parts, rows):
         """CG's initial guess on the owned rows (``solver.initial_guess``), or None for zero.
 
         The consistent projection solves for p_{n+1}, which differs from p_n by O(dt) in a
@@ -204,25 +227,26 @@ class SMACScheme:
         """
         if self.case.solver.initial_guess != "previous":
             return None
+        unknown = rows.unknown
         n = len(unknown)
         if not self.full_layout:
             return parts.p[:n][unknown]
-        g = dirichlet[:n].copy()
+        g = rows.dirichlet[:n].copy()
         g[unknown] = parts.p[:n][unknown]
         return g
 
-    def solve(self, parts, nb, rows):
+    def solve(self, parts, rows, system):
         """p' = p_{n+1} - p_n on owned and ghost rows, and the iteration count."""
-        row, own_num, unknown, dirichlet, source, grad_ref = rows
-        n = nb.n
+        diag, offdiag, rhs = system
+        unknown = rows.unknown
+        n = len(unknown)
         with self.phases("ppe_assembly"):
-            a_ptr, a_cols, a_vals, rhs = op.ppe_rows(nb, row, dirichlet, source, own_num, self.fixed_diag, grad_ref)
-            self.ppe.assemble(a_ptr, a_cols, a_vals)
-            del a_ptr, a_cols, a_vals   # PETSc holds its own copy: free these before the solve
+            self.ppe.assemble_blocks(diag, offdiag)
+        del system, diag, offdiag   # PETSc holds them now
         with self.phases("ppe_solve"):
-            sol, its = self.ppe.solve(rhs, self._guess(parts, unknown, dirichlet))
+            sol, its = self.ppe.solve(rhs, self._guess(parts, rows))
         with self.phases("operators"):
-            p_new = np.zeros(parts.n_total)
+            p_new = np.empty(parts.n_total)
             own = p_new[:n]
             own[unknown if not self.full_layout else slice(None)] = sol
             own[~unknown] = 0.0 if self.consistent else -parts.p[:n][~unknown]
@@ -233,46 +257,36 @@ class SMACScheme:
         return p_new, its
 
     def corrector(self, parts, nb, u_star, p_prime, dt):
-        """u_{n+1} = u* - (dt/rho) G p', or - (dt/rho) G p_{n+1} where u* left out G p_n."""
+        """u_{n+1} = u* - (dt/rho) G p', or - (dt/rho) G p_{n+1} where u* left out G p_n
+        (fused.correct), on the owned rows; walls at rest."""
         with self.phases("operators"):
-            u_new = u_star[:nb.n]
             p_applied = parts.p + p_prime if self.consistent else p_prime
-            u_new[nb.fluid] += dt * self._grad_p(nb, p_applied)[nb.fluid]
-            u_new[~nb.fluid] = 0.0   # walls at rest
-        return u_new
+            return fused.correct(nb.x, p_applied, nb.kind, nb.geo.lmat, *nb.csr, nb.geo.pairs.gk, self.rho, dt, u_star)
 
-    def guards(self, nb, u_star, u_new):
-        """The fluid-fluid collision and the wall-contact guard on u_{n+1} (operators)."""
+    def guards(self, nb, code, u_new, dt):
+        """The fluid-fluid collision and the wall contact on u_{n+1}, and the shift
+        (fused.guards_and_shift); returns (u_{n+1} on the owned rows, shift or None)."""
         phys, dx = self.case.physics, self.dx
-        if phys.fluid_contact > 0:   # u_new is u_star's owned part: refresh the ghosts to u_{n+1}
+        if phys.fluid_contact > 0:   # the collision reads u_{n+1} on the ghosts
             with self.phases("halo"):
-                self.decomp.update_ghosts(u_star)
+                self.decomp.update_ghosts(u_new)
         with self.phases("operators"):
-            if phys.fluid_contact > 0:
-                du = op.fluid_contact(nb, u_star, phys.fluid_contact * dx, phys.restitution)
-                u_new += du
-                self.guard_counts["fluid_collisions"] += int(np.count_nonzero(np.any(du != 0.0, axis=1)))
-            if phys.wall_contact > 0:
-                self.guard_counts["wall_contacts"] += op.wall_contact(nb, u_new, phys.wall_contact * dx)
+            u, dr, collisions, contacts = fused.guards_and_shift(
+                nb.x, u_new, nb.kind, code == boundary.DIRICHLET, nb.geo.grad_c, *nb.csr, phys.fluid_contact * dx,
+                phys.restitution, phys.wall_contact * dx, self.kernel.h, dt, phys.shifting)
+        self.guard_counts["fluid_collisions"] += collisions
+        self.guard_counts["wall_contacts"] += contacts
+        return u, (dr if phys.shifting > 0 else None)
 
-    def shift(self, nb, code, u_new, dt):
-        phys = self.case.physics
-        if phys.shifting <= 0:
-            return None
-        with self.phases("operators"):
-            surface = code == boundary.DIRICHLET
-            dr = op.shifting(nb, u_new, surface, dt, phys.shifting)
-            if phys.wall_contact > 0:   # the wall guard holds for the shift too
-                op.wall_contact(nb, dr, phys.wall_contact * self.dx)
-        return dr
-
-    def shift_correction(self, parts, nb, code, u_star, u_new, p_prime, dr):
+    def shift_correction(self, parts, nb, code, u_new, p_prime, dr):
         """Taylor correction of u and p of the shifted particles (Lind et al. 2012, eq. 23)."""
+        u_full = np.empty((parts.n_total, self.dim))
+        u_full[:nb.n] = u_new
         with self.phases("halo"):   # the gradients need u_{n+1} on the ghosts (after the contacts)
-            self.decomp.update_ghosts(u_star)
+            self.decomp.update_ghosts(u_full)
         with self.phases("operators"):
             p_next = parts.p + p_prime   # p_{n+1} on owned and ghost particles
-            du, dp = op.shift_correction(nb, u_star, p_next, dr, code == boundary.UNKNOWN)
+            du, dp = op.shift_correction(nb, u_full, p_next, dr, code == boundary.UNKNOWN)
             u_new += du
             p_prime[:nb.n] += dp
 
@@ -296,16 +310,14 @@ class SMACScheme:
         """Advance ``parts`` (owned particles) from t to t + dt; return (parts, StepStats)."""
         parts = self.exchange(parts)
         nb = self.relations(parts)
-        with self.phases("operators"):
-            code = self.free_surface(nb)
-            u_star = self.predictor(parts, nb, t, dt)
-        rows = self.ppe_source(parts, nb, code, u_star, t, dt)
-        p_prime, its = self.solve(parts, nb, rows)
+        code = self.free_surface(nb)
+        u_star, grad_p = self.predictor(parts, nb, t, dt)
+        rows, system = self.ppe_system(parts, nb, code, u_star, grad_p, t, dt)
+        p_prime, its = self.solve(parts, rows, system)
         u_new = self.corrector(parts, nb, u_star, p_prime, dt)
-        self.guards(nb, u_star, u_new)
-        dr = self.shift(nb, code, u_new, dt)
+        u_new, dr = self.guards(nb, code, u_new, dt)
         if dr is not None and self.case.physics.shifting_correction:
-            self.shift_correction(parts, nb, code, u_star, u_new, p_prime, dr)
+            self.shift_correction(parts, nb, code, u_new, p_prime, dr)
         fluid = nb.fluid
         parts = self.move(parts, nb, u_new, p_prime, dr, dt)
         speed2 = float((u_new[fluid] ** 2).sum(axis=1).max()) if fluid.any() else 0.0
@@ -338,14 +350,21 @@ class SMACScheme:
         own = MPI.COMM_SELF
 
         class _NoSolve:
-            def assemble(self, *a):
+            def assemble_blocks(self, *a):
                 pass
 
             def solve(self, rhs, guess=None):
                 return np.zeros(len(rhs)), 0
 
+            def rebuild_due(self):
+                return True
+
+            def rebuild_next(self):
+                pass
+
         class _NoHalo:   # the copy has no ghosts and stays where it is
             comm = own
+            n_migrations = n_rebalance = 0
 
             def migrate(self, p):
                 return p
