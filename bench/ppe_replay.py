@@ -80,6 +80,19 @@ CONFIGS_REUSE = {
 }
 
 
+def merged_rows(diag, offdiag, first):
+    """One CSR with global columns from MPIAIJ's two blocks, the diagonal first in each row
+    (the replay reads it there)."""
+    (di, dj, da), (oi, oj, oa) = diag, offdiag
+    n = len(di) - 1
+    rows = np.concatenate([np.repeat(np.arange(n), np.diff(di)), np.repeat(np.arange(n), np.diff(oi))])
+    cols = np.concatenate([dj.astype(np.int64) + first, oj.astype(np.int64)])
+    vals = np.concatenate([da, oa])
+    order = np.lexsort((cols, cols != rows + first, rows))
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))])
+    return indptr, cols[order], vals[order]
+
+
 def record(tmp, t0, n_systems, case_name="slosh", dt=None, extra=()):
     """Run the case to t0 (fixed step: the case's, or ``dt``) and save the next n_systems
     PPE systems (per rank)."""
@@ -98,22 +111,23 @@ def record(tmp, t0, n_systems, case_name="slosh", dt=None, extra=()):
     ppe, scheme = sim.ppe, sim.scheme
     scheme.warmup(sim.parts)
     state = {"k": 0, "on": False, "csr": None}
-    assemble, solve = ppe.assemble, ppe.solve
+    assemble, solve = ppe.assemble_blocks, ppe.solve
 
-    def recording_assemble(indptr, cols, vals):
+    def recording_assemble(diag, offdiag):
+        rows = assemble(diag, offdiag)
         if state["on"]:
-            state["csr"] = (indptr.copy(), cols.copy(), vals.copy())
-        return assemble(indptr, cols, vals)
+            state["csr"] = merged_rows(diag, offdiag, ppe.A.getOwnershipRange()[0])
+        return rows
 
-    def recording_solve(rhs):
-        sol, its = solve(rhs)
+    def recording_solve(rhs, guess=None):
+        sol, its = solve(rhs, guess)
         if state["on"]:
             a, c, v = state["csr"]
             np.savez(os.path.join(tmp, f"t{t0:g}_{state['k']:03d}_r{comm.rank}.npz"), indptr=a, cols=c, vals=v, rhs=rhs)
             state["k"] += 1
         return sol, its
 
-    ppe.assemble, ppe.solve = recording_assemble, recording_solve
+    ppe.assemble_blocks, ppe.solve = recording_assemble, recording_solve
     n0 = int(round(t0 / case.time.dt))
     t, step = 0.0, 0
     while step < n0 + n_systems:
@@ -121,7 +135,7 @@ def record(tmp, t0, n_systems, case_name="slosh", dt=None, extra=()):
         sim.parts, _ = scheme.step(sim.parts, t, case.time.dt)
         step += 1
         t = step * case.time.dt
-    ppe.assemble, ppe.solve = assemble, solve
+    ppe.assemble_blocks, ppe.solve = assemble, solve
 
 
 def replay(tmp, t0, n_systems, repeat, configs=CONFIGS, reuse=10):

@@ -125,9 +125,7 @@ class Solver:
     rtol: float = 1.0e-8              # PPE relative residual tolerance (-ksp_rtol)
     max_it: int = 500                 # PPE iteration limit (-ksp_max_it)
     pc_reuse: int = 10                # reuse the preconditioner for up to this many steps (0 = rebuild each step)
-    # PPE initial guess: "previous" starts CG from the last pressure p_n (the consistent
-    # projection solves for p_{n+1}, which differs from p_n by O(dt)); "zero" from zero
-    initial_guess: Literal["zero", "previous"] = "previous"
+    initial_guess: Literal["zero", "previous"] = "previous"   # PPE initial guess: the last pressure p_n (the consistent projection solves for p_{n+1}), or zero
     petsc_options: dict = field(default_factory=dict)   # further PETSc defaults, e.g. {pc_hypre_boomeramg_strong_threshold: 0.5}
 
 

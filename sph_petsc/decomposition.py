@@ -57,6 +57,8 @@ class SlabDecomposition:
         me = self.rank
         gap = np.maximum(np.maximum(lo - hi[me], lo[me] - hi), 0.0)
         self.partners = [q for q in range(self.size) if q != me and gap[q] < self.support + 2 * self.skin]
+        self._reachable = np.zeros(self.size, dtype=bool)   # ranks a particle may migrate to
+        self._reachable[self.partners] = True
         if hasattr(self, "graph") and self.graph is not None:
             self.graph.Free()
         self.graph = None
@@ -108,14 +110,16 @@ class SlabDecomposition:
             return parts
         dest = self.owner(parts.x[:, 0])
         leaving = dest != self.rank
-        bad = bool(np.any(leaving & ~np.isin(dest, self.partners))) or not np.all(np.isfinite(parts.x))
-        if self.comm.allreduce(bad, op=MPI.LOR):
-            raise MigrationError("a particle moved further than the kernel support in one step "
-                                 "(or its position is not finite): the run has blown up")
         lo, hi = self.slab
         x0 = parts.x[:, 0]
-        outside = bool(np.any((x0 < lo - self.skin) | (x0 >= hi + self.skin)))
-        if not self.comm.allreduce(outside, op=MPI.LOR):
+        reachable = self._reachable[np.clip(dest, 0, self.size - 1)]   # (a NaN position has no owner)
+        flags = np.array([np.any(leaving & ~reachable) or not np.all(np.isfinite(parts.x)),
+                          np.any((x0 < lo - self.skin) | (x0 >= hi + self.skin))], dtype=np.float64)
+        self.comm.Allreduce(MPI.IN_PLACE, flags, op=MPI.MAX)   # one collective for both questions
+        if flags[0]:
+            raise MigrationError("a particle moved further than the kernel support in one step "
+                                 "(or its position is not finite): the run has blown up")
+        if not flags[1]:
             return parts
         self.n_migrations += 1
         chunks = [parts.pack(np.nonzero(dest == q)[0]) for q in self.partners]
@@ -139,28 +143,36 @@ class SlabDecomposition:
             send_idx.append(np.nonzero((x0 > lo - rs) & (x0 < hi + rs))[0])
         chunks = [parts.pack(i) for i in send_idx]
         recv, recv_n = self._neighbour_exchange(chunks, parts.ncols())
-        self._halo = (send_idx, recv_n)
+        send_n = np.array([len(i) for i in send_idx], dtype=np.int64)
+        self._halo = (np.concatenate(send_idx) if send_idx else np.zeros(0, dtype=np.int64), send_n, recv_n)
         parts.append_ghosts(Particles.unpack(recv, self.dim))
 
     def update_ghosts(self, *fields):
         """Refresh per-particle fields on the ghosts of the last halo exchange.
 
         Each field is an array over local particles (owned, then ghosts; first axis); the
-        owned part is sent, the ghost part is overwritten in place.
+        owned part is sent, the ghost part is overwritten in place.  All fields travel in
+        one message per partner.
         """
         if self._halo is None:
             return
-        send_idx, recv_n = self._halo
+        send_all, send_n, recv_n = self._halo
         cols = [f.reshape(len(f), -1) for f in fields]
-        widths = [c.shape[1] for c in cols]
-        ncols = sum(widths)
-        chunks = [np.concatenate([c[i].astype(float) for c in cols], axis=1) for i in send_idx]
-        recv = self._neighbour_alltoallv(chunks, recv_n, ncols)
+        ncols = sum(c.shape[1] for c in cols)
+        send = np.empty((len(send_all), ncols))
         off = 0
-        for f, c, wdt in zip(fields, cols, widths):
-            n_own = len(f) - len(recv)
-            c[n_own:] = recv[:, off:off + wdt]
-            off += wdt
+        for c in cols:
+            send[:, off:off + c.shape[1]] = c[send_all]
+            off += c.shape[1]
+        recv = np.empty((int(recv_n.sum()), ncols))
+        sc, rc = send_n * ncols, recv_n * ncols
+        self.graph.Neighbor_alltoallv([send, (sc, np.cumsum(sc) - sc), MPI.DOUBLE],
+                                      [recv, (rc, np.cumsum(rc) - rc), MPI.DOUBLE])
+        off = 0
+        for c in cols:
+            w = c.shape[1]
+            c[len(c) - len(recv):] = recv[:, off:off + w]
+            off += w
 
     # -- load balance ------------------------------------------------------------------
     def _weights(self, parts):
@@ -169,7 +181,8 @@ class SlabDecomposition:
 
     def imbalance(self, work_local):
         """max / mean - 1 of the ranks' work (their weighted particle counts)."""
-        counts = np.array(self.comm.allgather(float(work_local)), dtype=float)
+        counts = np.empty(self.size)
+        self.comm.Allgather(np.array([float(work_local)]), counts)
         mean = counts.mean()
         return 0.0 if mean == 0 else counts.max() / mean - 1.0
 

@@ -167,22 +167,87 @@ def split_csr(indptr, cols, vals, first, last):
     return di, dj, da, oi, oj, oa
 
 
+class ReusePolicy:
+    """When a PPE solve rebuilds its preconditioner (``solver.pc_reuse``): no PETSc here,
+    only counts, so that every rank takes the same decision and a checkpoint can hold it.
+
+    A preconditioner serves up to ``pc_reuse`` solves, unless a solve with it took more
+    than 3 iterations beyond the fresh count (the system has drifted away from it), or a
+    stale solve gave up at its leash lately (the back-off).  A changed row layout, or
+    ``pc_reuse`` = 0, always rebuilds.
+    """
+
+    STATE = ("setups", "retries", "wasted_iterations", "since_setup", "its_fresh", "its_last", "backoff", "wait")
+
+    def __init__(self, pc_reuse):
+        self.pc_reuse = pc_reuse
+        self.setups = 0              # preconditioner set-ups so far
+        self.retries = 0             # stale solves that gave up and were repeated fresh
+        self.wasted_iterations = 0   # the iterations of those stale attempts
+        self.since_setup = 0         # solves since the last set-up
+        self.its_fresh = None        # iterations of the last solve with a fresh preconditioner
+        self.its_last = 0            # iterations of the last solve
+        self.backoff = 0             # steps to skip reuse after a stale solve gave up (doubles)
+        self.wait = 0
+
+    def expired(self):
+        return self.since_setup >= self.pc_reuse or self.its_last > self.its_fresh + 3 or self.wait > 0
+
+    def rebuild_due(self):
+        """Whether the next solve on the same rows rebuilds."""
+        return self.pc_reuse == 0 or self.its_fresh is None or self.expired()
+
+    def decide(self, same_layout):
+        """Whether this solve rebuilds (and a step of the back-off passes)."""
+        if not same_layout or self.pc_reuse == 0 or self.its_fresh is None:
+            return True
+        rebuild = self.expired()
+        self.wait = max(0, self.wait - 1)
+        return rebuild
+
+    def stale_limit(self, max_it):
+        """Iteration leash of a solve with a reused preconditioner: 2 n_fresh + 2.
+
+        CG's cost is iterations x V-cycles, and a BoomerAMG set-up costs a few V-cycles
+        (bench/amg_cost.py), so a stale preconditioner that needs more than about twice the
+        fresh count is already dearer than a rebuild plus a fresh solve; past the leash
+        the solve stops and is repeated with a rebuilt preconditioner.  The worst case
+        therefore costs (3 n_fresh + 2) iterations plus one set-up, never max_it.
+        """
+        return min(max_it, 2 * self.its_fresh + 2)
+
+    def record(self, rebuilt, its, its_fresh, gave_up):
+        """After a solve: ``its`` iterations in all, ``its_fresh`` of them with a fresh
+        preconditioner (None if none was built), ``gave_up`` when a stale attempt was
+        abandoned first."""
+        if gave_up:
+            self.retries += 1
+            self.wasted_iterations += its - its_fresh
+            # while stale preconditioners keep failing (a violent phase), wait 1, 2, 4 ...
+            # steps (at most pc_reuse) before the next attempt at reuse
+            self.backoff = min(max(1, 2 * self.backoff), self.pc_reuse)
+            self.wait = self.backoff
+        elif not rebuilt:
+            self.backoff = 0
+        if rebuilt or gave_up:
+            # the reference count is the fresh solve's alone: counting the failed stale
+            # attempt in it would raise the next leash each time (31 -> 124 -> 403 -> max_it)
+            self.its_fresh, self.since_setup = its_fresh, 0
+            self.setups += 1
+        self.since_setup += 1
+        self.its_last = its
+
+
 class PPESolver:
-    """Assemble and solve A x = b each step with one persistent KSP."""
+    """Assemble and solve A x = b each step with one persistent KSP; the preconditioner
+    is rebuilt or kept by a :class:`ReusePolicy`."""
 
     def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0):
         self.comm = comm
         self.pc_reuse = pc_reuse
-        self._since_setup = 0
-        self._its_fresh = None
-        self._its_last = 0
-        self.setups = 0
-        self.retries = 0
-        self.wasted_iterations = 0   # iterations of stale solves that gave up
+        self.policy = ReusePolicy(pc_reuse)
         self.rows_assembled = 0      # global rows over all assembled systems (summary: rows per system)
         self.systems = 0
-        self._backoff = 0            # steps to skip reuse after a stale solve gave up (doubles)
-        self._wait = 0
         self.options = ScopedOptions(solver_options(rtol, max_it, petsc_options))
         self._fresh_next = False     # the next solve builds a new KSP and preconditioner
         self.ksp = self._new_ksp()
@@ -190,29 +255,39 @@ class PPESolver:
         self.A = None
         self._layout = None
 
-    # -- checkpoints (sph_petsc.checkpoint) -----------------------------------------
-    _STATE = ("setups", "retries", "wasted_iterations", "rows_assembled", "systems", "_since_setup",
-              "_its_fresh", "_its_last", "_backoff", "_wait")
+    # the summary's counters
+    setups = property(lambda self: self.policy.setups)
+    retries = property(lambda self: self.policy.retries)
+    wasted_iterations = property(lambda self: self.policy.wasted_iterations)
 
+    # -- checkpoints (sph_petsc.checkpoint) -----------------------------------------
     def state(self):
         """The counters that decide the next solves (the same on every rank), as a dict."""
-        d = {k: None if getattr(self, k) is None else int(getattr(self, k)) for k in self._STATE}
-        d["_layout"] = [int(r) for r in self._layout] if self._layout else None
+        d = {k: getattr(self.policy, k) for k in ReusePolicy.STATE}
+        d.update(rows_assembled=int(self.rows_assembled), systems=int(self.systems),
+                 _layout=[int(r) for r in self._layout] if self._layout else None)
         return d
 
     def restore(self, state, same_layout=True):
         """Continue from :meth:`state`; the next solve builds a fresh preconditioner, as it
         does after the checkpoint in the run that wrote it (:meth:`rebuild_next`)."""
-        for k in self._STATE:
-            setattr(self, k, state[k])
+        for k in ReusePolicy.STATE:
+            setattr(self.policy, k, state[k])
+        self.rows_assembled, self.systems = state["rows_assembled"], state["systems"]
         lay = state["_layout"]
         self._layout = tuple(lay) if (lay and same_layout) else None
         self._fresh_next = True
 
     def rebuild_next(self):
         """Make the next solve start from a new KSP with a freshly built preconditioner
-        (a checkpoint cannot store a preconditioner, so both sides of one rebuild it)."""
+        (a checkpoint cannot store a preconditioner, so both sides of one rebuild it; the
+        scheme renumbers its rows only before a rebuild)."""
         self._fresh_next = True
+
+    def rebuild_due(self):
+        """Whether the next solve builds a new preconditioner whatever its matrix (the same
+        on every rank; PETSc is not asked)."""
+        return self._fresh_next or self.policy.rebuild_due()
 
     def _new_ksp(self):
         ksp = PETSc.KSP().create(comm=self.comm)
@@ -257,110 +332,69 @@ class PPESolver:
         self.systems += 1
         return rows
 
-    def _reuse_expired(self):
-        """The reuse rule: a kept preconditioner serves pc_reuse solves, unless a solve with
-        it took more than 3 iterations beyond the fresh count, or a stale solve gave up
-        lately (the back-off)."""
-        return self._since_setup >= self.pc_reuse or self._its_last > self._its_fresh + 3 or self._wait > 0
+    def _prepare(self):
+        """The KSP for this solve, and whether it rebuilds its preconditioner."""
+        layout = tuple(self.A.getOwnershipRanges())   # the same on every rank, so the choice is collective
+        same_layout = layout == self._layout
+        # PETSc cannot change the sizes of a set-up KSP.  KSPReset is not enough for every
+        # preconditioner (GAMG keeps its coarse-level sizes: "Cannot change local size of
+        # Amat after use"), so a new KSP is made from the options database; without
+        # reuse assemble_blocks() has just made one, which has never been set up
+        if self.pc_reuse > 0 and (not same_layout or self._fresh_next):
+            self.ksp.destroy()
+            self.ksp = self._new_ksp()
+        self._layout = layout
+        rebuild = self.policy.decide(same_layout) or self._fresh_next
+        self._fresh_next = False
+        return rebuild
 
-    def rebuild_due(self):
-        """Whether the next solve builds a new preconditioner whatever its matrix (the same
-        on every rank; PETSc is not asked)."""
-        return self.pc_reuse == 0 or self._its_fresh is None or self._fresh_next or self._reuse_expired()
+    def _run(self, b, x, rebuild, max_it):
+        """One KSP solve; the options scope only where PETSc may read options (a set-up)."""
+        self.ksp.getPC().setReusePreconditioner(not rebuild)
+        self.ksp.setTolerances(max_it=max_it)
+        if rebuild:
+            with self.options():
+                self.ksp.solve(b, x)
+        else:
+            self.ksp.solve(b, x)
+        return self.ksp.getConvergedReason(), self.ksp.getIterationNumber()
 
     def solve(self, rhs, guess=None):
         """Solve with the last assembled matrix from the initial guess ``guess`` (this rank's
         rows; None = zero); return (solution, iterations).
 
+        A solve with a kept preconditioner stops at the policy's leash
+        (:meth:`ReusePolicy.stale_limit`) and is then repeated with a rebuilt one.
         Raises :class:`SolverError` (on all ranks) if the KSP diverged.
         """
         A = self.A
         if A.getSize()[0] == 0:
             return np.zeros(0), 0
+        rebuild = self._prepare()
+        rhs = np.ascontiguousarray(rhs, dtype=np.float64)
+        sol = np.zeros(len(rhs)) if guess is None else np.array(guess, dtype=np.float64)
         b = A.createVecLeft()
+        b.placeArray(rhs)
         x = A.createVecRight()
-        b.array[:] = rhs
-        layout = tuple(A.getOwnershipRanges())   # the same on every rank, so the choice is collective
-        rebuild = True
-        same_layout = layout == self._layout
-        if not same_layout:
-            # PETSc cannot change the sizes of a set-up KSP.  KSPReset is not enough for every
-            # preconditioner (GAMG keeps its coarse-level sizes: "Cannot change local size of
-            # Amat after use"), so a new KSP is made from the options database; without
-            # reuse assemble() has just made one, which has never been set up
-            if self.pc_reuse > 0:
-                self.ksp.destroy()
-                self.ksp = self._new_ksp()
-            self._layout = layout
-        elif self.pc_reuse > 0 and self._its_fresh is not None:
-            # keep the preconditioner for pc_reuse steps, unless it has become much worse
-            rebuild = self._reuse_expired()
-            self._wait = max(0, self._wait - 1)
-        if self._fresh_next:   # after a checkpoint (see rebuild_next)
-            if self.pc_reuse > 0 and same_layout:
-                self.ksp.destroy()
-                self.ksp = self._new_ksp()
-            rebuild, self._fresh_next = True, False
-        warm = guess is not None
-        if warm:
-            x.array[:] = guess
-        self.ksp.setInitialGuessNonzero(warm)
+        x.placeArray(sol)
+        self.ksp.setInitialGuessNonzero(guess is not None)
         self.ksp.setOperators(A)
-        self.ksp.getPC().setReusePreconditioner(not rebuild)
-        self.ksp.setTolerances(max_it=self.max_it if rebuild else self.stale_limit())
-        with self.options():
-            self.ksp.solve(b, x)
-        reason = self.ksp.getConvergedReason()
-        its = self.ksp.getIterationNumber()
+        reason, its = self._run(b, x, rebuild, self.max_it if rebuild else self.policy.stale_limit(self.max_it))
         its_fresh = its if rebuild else None
-        if reason < 0 and not rebuild:
-            # the stale preconditioner gave up at its leash: rebuild it and solve again
-            self.retries += 1
-            rebuild = True
-            if warm:
-                x.array[:] = guess
-            else:
-                x.set(0.0)
-            self.ksp.getPC().setReusePreconditioner(False)
-            self.ksp.setTolerances(max_it=self.max_it)
-            with self.options():
-                self.ksp.solve(b, x)
-            reason = self.ksp.getConvergedReason()
-            its_fresh = self.ksp.getIterationNumber()
+        gave_up = reason < 0 and not rebuild
+        if gave_up:   # the stale preconditioner gave up at its leash: rebuild it and solve again
+            sol[:] = 0.0 if guess is None else guess
+            reason, its_fresh = self._run(b, x, True, self.max_it)
             its += its_fresh
-            self.wasted_iterations += its - its_fresh
-            # back off: while stale preconditioners keep failing (a violent phase), wait 1, 2,
-            # 4 ... steps (at most pc_reuse) before the next attempt at reuse
-            self._backoff = min(max(1, 2 * self._backoff), self.pc_reuse)
-            self._wait = self._backoff
-        elif not rebuild:
-            self._backoff = 0
-        if rebuild:
-            # the reference count is the fresh solve's alone: counting the failed stale
-            # attempt in it would raise the next leash each time (31 -> 124 -> 403 -> max_it)
-            self._its_fresh, self._since_setup = its_fresh, 0
-            self.setups += 1
-        self._since_setup += 1
-        self._its_last = its
-        sol = x.array.copy()
+        self.policy.record(rebuild, its, its_fresh, gave_up)
+        b.resetArray()
+        x.resetArray()
         b.destroy()
         x.destroy()
         if reason < 0:
             raise SolverError(f"PPE solve did not converge: {_REASONS.get(reason, reason)} after {its} iterations "
                               f"(residual {self.ksp.getResidualNorm():.3e})")
         return sol, its
-
-    def stale_limit(self):
-        """Iteration leash of a solve with a reused preconditioner: 2 n_fresh + 2.
-
-        n_fresh is the iteration count of the last solve with a freshly built
-        preconditioner.  CG's cost is iterations x V-cycles, and a BoomerAMG set-up costs a
-        few V-cycles (bench/amg_cost.py), so a stale preconditioner that needs more than
-        about twice the fresh count is already dearer than a rebuild plus a fresh solve;
-        past the leash the solve stops and is repeated with a rebuilt preconditioner.  The
-        worst case therefore costs (3 n_fresh + 2) iterations plus one set-up, never max_it.
-        """
-        return min(self.max_it, 2 * self._its_fresh + 2)
 
     def describe(self):
         pc = self.ksp.getPC()

@@ -77,6 +77,13 @@ class StepStats:
     max_speed: float
 
 
+def _exscan(comm, n):
+    """The sum of ``n`` over the lower ranks (0 on rank 0), with buffers (no pickling)."""
+    out = np.zeros(1, dtype=np.int64)
+    comm.Exscan(np.array([n], dtype=np.int64), out)
+    return int(out[0]) if comm.Get_rank() > 0 else 0
+
+
 def _sleeping_barrier(comm, poll=0.01):
     """A barrier that waits in ``time.sleep`` (MPI's own busy-polls a core)."""
     req = comm.Ibarrier()
@@ -184,11 +191,11 @@ class SMACScheme:
         unknown = code == boundary.UNKNOWN
         if self.full_layout:   # one PPE row per owned particle (identity rows for prescribed ones)
             count = n
-            offset = self.comm.exscan(n) or 0
+            offset = _exscan(self.comm, n)
             own_num = offset + np.arange(n, dtype=np.int64)
         else:                  # unknowns only
             count = int(unknown.sum())
-            offset = self.comm.exscan(count) or 0
+            offset = _exscan(self.comm, count)
             own_num = np.full(n, -1, dtype=np.int64)
             own_num[unknown] = offset + np.arange(count)
         return unknown, own_num, offset, count
