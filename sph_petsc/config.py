@@ -124,9 +124,19 @@ class Physics:
 class Solver:
     rtol: float = 1.0e-8              # PPE relative residual tolerance (-ksp_rtol)
     max_it: int = 500                 # PPE iteration limit (-ksp_max_it)
-    pc_reuse: int = 10                # reuse the preconditioner for up to this many steps (0 = rebuild each step)
+    pc_reuse: typing.Union[int, Literal["auto"]] = "auto"   # reuse the preconditioner for up to this many steps (0 = rebuild each step); auto: 20 in 2D, 0 in 3D (Solver.reuse)
     initial_guess: Literal["zero", "previous"] = "previous"   # PPE initial guess: the last pressure p_n (the consistent projection solves for p_{n+1}), or zero
     petsc_options: dict = field(default_factory=dict)   # further PETSc defaults, e.g. {pc_hypre_boomeramg_strong_threshold: 0.5}
+
+    def reuse(self, dim):
+        """The preconditioner reuse in steps: ``pc_reuse``, or for ``auto`` 20 in 2D and 0
+        in 3D.  A 2D PPE is cheap to solve and dear to set up (hypre's fixed costs), and
+        its systems change little from step to step; a 3D hierarchy is stale within a step
+        or two of a violent phase, and reuse needs a PPE row for every particle, dry walls
+        included (measurements in docs/performance.md)."""
+        if self.pc_reuse == "auto":
+            return 20 if dim == 2 else 0
+        return self.pc_reuse
 
 
 @dataclass(frozen=True)
@@ -292,7 +302,7 @@ class Case:
         if self.solver.initial_guess == "previous" and self.physics.projection == "increment":
             raise ConfigError("solver.initial_guess", "'previous' needs physics.projection: consistent "
                               "(the increment form solves for p', for which p_n is no guess); use 'zero'")
-        if self.solver.pc_reuse < 0:
+        if self.solver.pc_reuse != "auto" and self.solver.pc_reuse < 0:
             raise ConfigError("solver.pc_reuse", f"{self.solver.pc_reuse} must be >= 0")
         if self.solver.max_it < 1:
             raise ConfigError("solver.max_it", f"{self.solver.max_it} must be >= 1")

@@ -39,12 +39,21 @@ class SolverError(RuntimeError):
 CODE_DEFAULTS = {"ksp_type": "cg", "pc_type": "hypre", "pc_hypre_type": "boomeramg"}
 CG_DEFAULTS = {"ksp_norm_type": "unpreconditioned"}
 
-# BoomerAMG itself runs with PETSc's and hypre's defaults (Falgout coarsening, classical
-# interpolation, hybrid symmetric Gauss-Seidel).  PMIS coarsening with extended+i
-# interpolation truncated to 4 entries a row (De Sterck, Yang & Heys 2006; De Sterck,
-# Falgout, Nolting & Yang 2008) pays on small 2D cases and not on large ones
-# (docs/alternatives.md), so it is a per-case choice: the sloshing case files set it in
-# solver.petsc_options.
+# BoomerAMG's code defaults by dimension, in force whenever the PC is hypre's BoomerAMG
+# (the case's solver.petsc_options and the command line win over them):
+#   2D: PMIS coarsening with extended+i interpolation truncated to 4 entries a row (De Sterck,
+#       Yang & Heys 2006; De Sterck, Falgout, Nolting & Yang 2008): fewer, sparser coarse
+#       levels, which pays where hypre's fixed costs dominate (a few thousand rows);
+#   3D: hypre's advice for 3D problems (hypre manual, BoomerAMG): strong threshold 0.5, HMIS
+#       coarsening with ext+i interpolation truncated to 4 entries, aggressive coarsening on
+#       the first level, which keeps the operator complexity of the 3D pair Laplacian low.
+# Both measured against PETSc's settings (Falgout, classical) in docs/performance.md.
+BOOMERAMG_DEFAULTS = {
+    2: {"pc_hypre_boomeramg_coarsen_type": "PMIS", "pc_hypre_boomeramg_interp_type": "ext+i",
+        "pc_hypre_boomeramg_P_max": 4},
+    3: {"pc_hypre_boomeramg_strong_threshold": 0.5, "pc_hypre_boomeramg_coarsen_type": "HMIS",
+        "pc_hypre_boomeramg_interp_type": "ext+i", "pc_hypre_boomeramg_P_max": 4, "pc_hypre_boomeramg_agg_nl": 1},
+}
 
 
 def _option_text(v):
@@ -55,14 +64,19 @@ def _option_text(v):
     return str(v)
 
 
-def solver_options(rtol, max_it, petsc_options=None):
+def solver_options(rtol, max_it, petsc_options=None, dim=None):
     """The options a PPE solver puts into PETSc's database: the code's defaults, the case's
-    tolerances and ``solver.petsc_options``, and for CG (unless the command line chose
-    another KSP) the stopping test on the true residual."""
+    tolerances and ``solver.petsc_options``, for CG (unless the command line chose another
+    KSP) the stopping test on the true residual, and for BoomerAMG (unless the case or the
+    command line chose another PC) the settings of ``BOOMERAMG_DEFAULTS`` for ``dim``."""
     options = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
     options.update(petsc_options or {})
-    if PETSc.Options().getString("ksp_type", _option_text(options["ksp_type"])) == "cg":
+    db = PETSc.Options()
+    if db.getString("ksp_type", _option_text(options["ksp_type"])) == "cg":
         options = dict(CG_DEFAULTS, **options)
+    if dim in BOOMERAMG_DEFAULTS and db.getString("pc_type", _option_text(options["pc_type"])) == "hypre" and \
+            db.getString("pc_hypre_type", _option_text(options.get("pc_hypre_type"))) == "boomeramg":
+        options = dict(BOOMERAMG_DEFAULTS[dim], **options)
     return options
 
 
@@ -242,13 +256,13 @@ class PPESolver:
     """Assemble and solve A x = b each step with one persistent KSP; the preconditioner
     is rebuilt or kept by a :class:`ReusePolicy`."""
 
-    def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0):
+    def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0, dim=None):
         self.comm = comm
         self.pc_reuse = pc_reuse
         self.policy = ReusePolicy(pc_reuse)
         self.rows_assembled = 0      # global rows over all assembled systems (summary: rows per system)
         self.systems = 0
-        self.options = ScopedOptions(solver_options(rtol, max_it, petsc_options))
+        self.options = ScopedOptions(solver_options(rtol, max_it, petsc_options, dim))
         self._fresh_next = False     # the next solve builds a new KSP and preconditioner
         self.ksp = self._new_ksp()
         self.max_it = self.ksp.getTolerances()[3]   # after the options: -ksp_max_it wins

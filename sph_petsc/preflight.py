@@ -133,9 +133,9 @@ def check_petsc_options(case, petsc_args=()):
     from .ppe import ScopedOptions, solver_options
 
     s = case.solver
-    if _ksp_accepts(ScopedOptions(solver_options(s.rtol, s.max_it, s.petsc_options))):
+    if _ksp_accepts(ScopedOptions(solver_options(s.rtol, s.max_it, s.petsc_options, case.dim))):
         return
-    base = solver_options(s.rtol, s.max_it)
+    base = solver_options(s.rtol, s.max_it, dim=case.dim)
     opts = PETSc.Options()
     line = command_line_options(list(petsc_args))
     saved = opts.getAll()

@@ -112,7 +112,7 @@ class SMACScheme:
         self.guard_counts = {"solid_contacts": 0, "wall_contacts": 0, "fluid_collisions": 0}
         # with a reused preconditioner the PPE keeps one row per owned particle, so that its
         # size changes only when particles migrate (see operators.ppe_rows)
-        self.full_layout = case.solver.pc_reuse > 0
+        self.full_layout = case.solver.reuse(case.dim) > 0
         self.fixed_diag = boundary.interior_diagonal(self.dim, self.dx, k.h, k.alpha, k.eta2) \
             if self.full_layout else 0.0
 

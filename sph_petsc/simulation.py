@@ -106,7 +106,7 @@ class Simulation:
                                         weight=particle_work)
         self.phases = Phases()
         s = case.solver
-        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.pc_reuse)
+        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.reuse(case.dim), case.dim)
         self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
         if self.resume is None:
             a, b = self.decomp.slab

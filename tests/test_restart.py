@@ -28,7 +28,7 @@ def test_resume_repeats_the_uninterrupted_run_bit_for_bit(shared_tmp, comm):
     """Resumed from a checkpoint half-way on the same rank count, a run ends in exactly the
     state of the run that went straight through, with the same CSV rows and snapshots."""
     case = load_case(DAM, QUICK)
-    assert case.solver.pc_reuse > 0 and case.solver.initial_guess == "previous"
+    assert case.solver.reuse(case.dim) > 0 and case.solver.initial_guess == "previous"
     a, b = os.path.join(shared_tmp, "straight"), os.path.join(shared_tmp, "resumed")
     sa = Simulation(case, comm, a, quiet=True).run()
     assert sa["status"] == "ok" and sa["ppe_setups"] < sa["steps"]   # reuse was in force
