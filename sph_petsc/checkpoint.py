@@ -3,6 +3,7 @@
 One HDF5 file per checkpoint, ``RUN_DIR/checkpoints/ckpt_<step, 9 digits>.h5``::
 
     /position  (N, D)  /velocity (N, D)  /pressure (N,)  /kind (N,)  /gid (N,)
+    /pressure_rate (N,)
                        the owned particles, rank after rank, each rank's rows in the
                        order of its arrays
     /rows      (P,)    owned particles per rank
@@ -39,7 +40,7 @@ import re
 
 import numpy as np
 
-PARTICLE_FIELDS = ("position", "velocity", "pressure", "kind", "gid")
+PARTICLE_FIELDS = ("position", "velocity", "pressure", "kind", "gid", "pressure_rate")
 KEEP = 2
 _NAME = re.compile(r"ckpt_(\d{9})\.h5$")
 
@@ -82,7 +83,7 @@ def write(comm, run_dir, step, t, parts, series, state):
     h5py = _h5py()
     n = parts.n_owned
     per_rank = {"position": parts.x[:n], "velocity": parts.u[:n], "pressure": parts.p[:n],
-                "kind": parts.kind[:n], "gid": parts.pid[:n]}
+                "kind": parts.kind[:n], "gid": parts.pid[:n], "pressure_rate": parts.p_rate[:n]}
     gathered = {k: comm.gather(np.ascontiguousarray(v), root=0) for k, v in per_rank.items()}
     path = os.path.join(directory(run_dir), f"ckpt_{step:09d}.h5")
     if comm.Get_rank() == 0:
@@ -128,8 +129,11 @@ class Checkpoint:
         h5py = _h5py()
         out = []
         with h5py.File(self.path, "r") as f:
+            counts = f["rows"][()]
             for name in names:
-                counts = f["rows"][()]
+                if name not in f and name == "pressure_rate":   # written before 0.3: start from no rate
+                    out.append(np.zeros(int(counts.sum() if rank is None else counts[rank])))
+                    continue
                 if rank is None:
                     out.append(f[name][()])
                 else:
@@ -138,7 +142,7 @@ class Checkpoint:
         return out[0] if len(out) == 1 else tuple(out)
 
     def particles(self, rank=None):
-        """(x, u, p, kind, gid) of one rank's rows, or of all rows."""
+        """(x, u, p, kind, gid, p_rate) of one rank's rows, or of all rows."""
         return self.rows(rank, *PARTICLE_FIELDS)
 
 

@@ -15,14 +15,20 @@ import numpy as np
 
 
 class Particles:
-    """x (N, D), u (N, D), p (N,), kind (N,) int8, pid (N,) int64; rows < n_owned are owned."""
+    """x (N, D), u (N, D), p (N,), kind (N,) int8, pid (N,) int64, p_rate (N,); rows < n_owned
+    are owned.  ``p_rate`` is the last step's pressure change per unit time,
+    (p_n - p_{n-1}) / dt_{n-1}, from which the PPE's initial guess is extrapolated
+    (:meth:`sph_petsc.scheme.SMACScheme._guess`); 0 at the start."""
 
-    def __init__(self, x, u, p, kind, pid):
+    FIELDS = ("x", "u", "p", "kind", "pid", "p_rate")
+
+    def __init__(self, x, u, p, kind, pid, p_rate=None):
         self.x = np.ascontiguousarray(x, dtype=float)
         self.u = np.ascontiguousarray(u, dtype=float)
         self.p = np.ascontiguousarray(p, dtype=float)
         self.kind = np.ascontiguousarray(kind, dtype=np.int8)
         self.pid = np.ascontiguousarray(pid, dtype=np.int64)
+        self.p_rate = np.zeros(len(self.p)) if p_rate is None else np.ascontiguousarray(p_rate, dtype=float)
         self.n_owned = len(self.p)
 
     @property
@@ -39,47 +45,43 @@ class Particles:
 
     # -- packing for MPI: one float64 row per particle (pids < 2^53 are exact) --------
     def ncols(self):
-        return 2 * self.dim + 3
+        return 2 * self.dim + 4
 
     def pack(self, idx):
         d = self.dim
-        buf = np.empty((len(idx), 2 * d + 3))
+        buf = np.empty((len(idx), 2 * d + 4))
         buf[:, :d] = self.x[idx]
         buf[:, d:2 * d] = self.u[idx]
         buf[:, 2 * d] = self.p[idx]
         buf[:, 2 * d + 1] = self.kind[idx]
         buf[:, 2 * d + 2] = self.pid[idx]
+        buf[:, 2 * d + 3] = self.p_rate[idx]
         return buf
 
     @classmethod
     def unpack(cls, buf, dim):
         d = dim
         return cls(buf[:, :d], buf[:, d:2 * d], buf[:, 2 * d],
-                   buf[:, 2 * d + 1].astype(np.int8), buf[:, 2 * d + 2].astype(np.int64))
+                   buf[:, 2 * d + 1].astype(np.int8), buf[:, 2 * d + 2].astype(np.int64), buf[:, 2 * d + 3])
 
     def select(self, idx):
         """A new set of owned particles made of rows ``idx``."""
-        return Particles(self.x[idx], self.u[idx], self.p[idx], self.kind[idx], self.pid[idx])
+        return Particles(*(getattr(self, f)[idx] for f in self.FIELDS))
 
     def drop_ghosts(self):
         n = self.n_owned
-        self.x, self.u, self.p = self.x[:n], self.u[:n], self.p[:n]
-        self.kind, self.pid = self.kind[:n], self.pid[:n]
+        for f in self.FIELDS:
+            setattr(self, f, getattr(self, f)[:n])
 
     def append_ghosts(self, ghosts: "Particles"):
         n = self.n_owned
-        self.x = np.concatenate((self.x[:n], ghosts.x))
-        self.u = np.concatenate((self.u[:n], ghosts.u))
-        self.p = np.concatenate((self.p[:n], ghosts.p))
-        self.kind = np.concatenate((self.kind[:n], ghosts.kind))
-        self.pid = np.concatenate((self.pid[:n], ghosts.pid))
+        for f in self.FIELDS:
+            setattr(self, f, np.concatenate((getattr(self, f)[:n], getattr(ghosts, f))))
 
     @classmethod
     def concatenate(cls, parts, dim):
         parts = [q for q in parts if q.n_total] or [cls.empty(dim)]
-        return cls(np.concatenate([q.x for q in parts]), np.concatenate([q.u for q in parts]),
-                   np.concatenate([q.p for q in parts]), np.concatenate([q.kind for q in parts]),
-                   np.concatenate([q.pid for q in parts]))
+        return cls(*(np.concatenate([getattr(q, f) for q in parts]) for f in cls.FIELDS))
 
     @classmethod
     def empty(cls, dim):

@@ -224,25 +224,31 @@ class SMACScheme:
                 first, first + count)
         return PPERows(unknown, dirichlet), system
 
-    def _guess(self, parts, rows):
+    def _guess(self, parts, rows, dt):
         """CG's initial guess on the owned rows (``solver.initial_guess``), or None for zero.
 
-        The consistent projection solves for p_{n+1}, which differs from p_n by O(dt) in a
-        smooth flow, so p_n is the natural guess: CG then only has to remove the residual of
-        the change.  The guess is taken from the particles' own pressure, so it follows them
-        through migration and a checkpoint, and a prescribed row starts at its exact value.
+        The consistent projection solves for p_{n+1}.  ``previous`` extrapolates it
+        linearly in time from the particle's last two pressures,
+
+            p_{n+1} ~ p_n + dt (p_n - p_{n-1}) / dt_{n-1},
+
+        whose error is O(dt^2) in a smooth flow (p_n alone: O(dt)), so that CG only has to
+        remove the residual of the change of the rate.  The rate (``Particles.p_rate``)
+        travels with the particle through migration and a checkpoint, and a prescribed row
+        starts at its exact value.
         """
         if self.case.solver.initial_guess != "previous":
             return None
         unknown = rows.unknown
         n = len(unknown)
+        ext = parts.p[:n] + dt * parts.p_rate[:n]
         if not self.full_layout:
-            return parts.p[:n][unknown]
+            return ext[unknown]
         g = rows.dirichlet[:n].copy()
-        g[unknown] = parts.p[:n][unknown]
+        g[unknown] = ext[unknown]
         return g
 
-    def solve(self, parts, rows, system):
+    def solve(self, parts, rows, system, dt):
         """p' = p_{n+1} - p_n on owned and ghost rows, and the iteration count."""
         diag, offdiag, rhs = system
         unknown = rows.unknown
@@ -251,7 +257,7 @@ class SMACScheme:
             self.ppe.assemble_blocks(diag, offdiag)
         del system, diag, offdiag   # PETSc holds them now
         with self.phases("ppe_solve"):
-            sol, its = self.ppe.solve(rhs, self._guess(parts, rows))
+            sol, its = self.ppe.solve(rhs, self._guess(parts, rows, dt))
         with self.phases("operators"):
             p_new = np.empty(parts.n_total)
             own = p_new[:n]
@@ -303,6 +309,7 @@ class SMACScheme:
             parts.drop_ghosts()
             parts.u = u_new
             parts.p = parts.p + p_prime[:n]
+            parts.p_rate = p_prime[:n] / dt
             parts.x = nb.x[:n].copy()
             parts.x[fluid] += dt * u_new[fluid]
             if dr is not None:
@@ -320,7 +327,7 @@ class SMACScheme:
         code = self.free_surface(nb)
         u_star, grad_p = self.predictor(parts, nb, t, dt)
         rows, system = self.ppe_system(parts, nb, code, u_star, grad_p, t, dt)
-        p_prime, its = self.solve(parts, rows, system)
+        p_prime, its = self.solve(parts, rows, system, dt)
         u_new = self.corrector(parts, nb, u_star, p_prime, dt)
         u_new, dr = self.guards(nb, code, u_new, dt)
         if dr is not None and self.case.physics.shifting_correction:

@@ -144,9 +144,9 @@ class Simulation:
             parts = Particles(*ck.particles(self.rank))
             self.decomp.set_bounds(st["bounds"])
         else:      # another rank count: redistribute, and balance from scratch
-            x, u, p, kind, gid = ck.particles(None)
-            mine = np.nonzero(self.decomp.owner(x[:, 0]) == self.rank)[0]
-            parts = self.decomp.maybe_rebalance(Particles(x[mine], u[mine], p[mine], kind[mine], gid[mine]),
+            fields = ck.particles(None)
+            mine = np.nonzero(self.decomp.owner(fields[0][:, 0]) == self.rank)[0]
+            parts = self.decomp.maybe_rebalance(Particles(*(f[mine] for f in fields)),
                                                 self.case.particles.spacing / 4, force=True)
         self.decomp.n_rebalance += st["rebalances"]
         self.decomp.n_migrations += st["migrations"]
@@ -158,8 +158,10 @@ class Simulation:
         return parts
 
     def _check(self, local_speed):
-        """Global max speed, whether any fluid particle is outside the tank, and the stop
-        signal of any rank (collective)."""
+        """After a step, in one collective: remove the fluid that left the tank over its rim
+        (:meth:`_spill`), and find the global max speed, whether any fluid particle is
+        outside the tank, and the stop signal of any rank."""
+        spilled = self._spill()
         n = self.parts.n_owned
         fluid = self.parts.kind[:n] == FLUID
         x = self.parts.x[:n][fluid]
@@ -171,14 +173,19 @@ class Simulation:
             log.error("fluid particle outside the tank at x = %s, u = %s m/s", np.round(x[k], 4).tolist(),
                       np.round(u[k], 3).tolist())
         signum = self.stop.signum if self.stop else 0
-        v = np.array([local_speed if math.isfinite(local_speed) else np.inf, float(out), float(signum)])
-        self.comm.Allreduce(MPI.IN_PLACE, v, op=MPI.MAX)
-        return v[0], bool(v[1]), int(v[2])
+        mine = np.array([local_speed if math.isfinite(local_speed) else np.inf, float(out), float(signum),
+                         float(spilled)])
+        every = np.empty((self.size, 4))
+        self.comm.Allgather(mine, every)
+        self.n_spilled += int(every[:, 3].sum())
+        top = every[:, :3].max(axis=0)
+        return top[0], bool(top[1]), int(top[2])
 
     def _spill(self):
-        """Remove the fluid that has left the open tank over its rim (above the rim and
-        outside the tank's footprint): water thrown out of an open tank is physics, and it
-        never comes back into the computational domain.  Returns the global count so far."""
+        """Remove this rank's fluid that has left the open tank over its rim (above the rim
+        and outside the tank's footprint): water thrown out of an open tank is physics, and
+        it never comes back into the computational domain.  Returns how many (the caller
+        sums them over the ranks into ``n_spilled``)."""
         n = self.parts.n_owned
         x = self.parts.x[:n]
         size = self.box_hi[:-1]
@@ -186,8 +193,7 @@ class Simulation:
             np.any((x[:, :-1] < 0.0) | (x[:, :-1] > size), axis=1)
         if over.any():
             self.parts = self.parts.select(np.nonzero(~over)[0])
-        self.n_spilled += self.comm.allreduce(int(over.sum()), op=MPI.SUM)
-        return self.n_spilled
+        return int(over.sum())
 
     def _global_fluid(self):
         return self.comm.allreduce(int((self.parts.kind[:self.parts.n_owned] == FLUID).sum()), op=MPI.SUM)
@@ -309,7 +315,6 @@ class Simulation:
                 rs.t = t = (t_next if lands else t + dt) if tc.adaptive else step * tc.dt
                 rs.dts.append(dt)
                 rs.iterations.append(stats.iterations)
-                self._spill()
                 speed, escaped, signum = self._check(stats.max_speed)
                 rs.speed = speed
                 if not math.isfinite(speed) or escaped:

@@ -41,7 +41,7 @@ def final_state(run_dir):
     if path is None:
         return None, None
     ck = Checkpoint(path)
-    x, u, p, kind, gid = ck.particles(None)
+    x, u, p, kind, gid, _ = ck.particles(None)
     return ck, {"position": x, "velocity": u, "pressure": p, "gid": gid}
 
 
