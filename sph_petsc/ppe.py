@@ -43,16 +43,22 @@ CG_DEFAULTS = {"ksp_norm_type": "unpreconditioned"}
 # (the case's solver.petsc_options and the command line win over them):
 #   2D: PMIS coarsening with extended+i interpolation truncated to 4 entries a row (De Sterck,
 #       Yang & Heys 2006; De Sterck, Falgout, Nolting & Yang 2008): fewer, sparser coarse
-#       levels, which pays where hypre's fixed costs dominate (a few thousand rows);
+#       levels, which pays where hypre's fixed costs dominate (a few thousand rows); and
+#       one forward Gauss-Seidel sweep down, one backward up (hypre's own default order,
+#       a symmetric V-cycle as CG needs) instead of PETSc's symmetric sweep both ways,
+#       half the smoothing work for about 10 % more iterations;
 #   3D: hypre's advice for 3D problems (hypre manual, BoomerAMG): strong threshold 0.5, HMIS
 #       coarsening with ext+i interpolation truncated to 4 entries, aggressive coarsening on
-#       the first level, which keeps the operator complexity of the 3D pair Laplacian low.
+#       the first level, which keeps the operator complexity of the 3D pair Laplacian low;
+#       and the forward/backward sweeps of 2D.
 # Both measured against PETSc's settings (Falgout, classical) in docs/performance.md.
 BOOMERAMG_DEFAULTS = {
     2: {"pc_hypre_boomeramg_coarsen_type": "PMIS", "pc_hypre_boomeramg_interp_type": "ext+i",
-        "pc_hypre_boomeramg_P_max": 4},
+        "pc_hypre_boomeramg_P_max": 4, "pc_hypre_boomeramg_relax_type_down": "SOR/Jacobi",
+        "pc_hypre_boomeramg_relax_type_up": "backward-SOR/Jacobi"},
     3: {"pc_hypre_boomeramg_strong_threshold": 0.5, "pc_hypre_boomeramg_coarsen_type": "HMIS",
-        "pc_hypre_boomeramg_interp_type": "ext+i", "pc_hypre_boomeramg_P_max": 4, "pc_hypre_boomeramg_agg_nl": 1},
+        "pc_hypre_boomeramg_interp_type": "ext+i", "pc_hypre_boomeramg_P_max": 4, "pc_hypre_boomeramg_agg_nl": 1,
+        "pc_hypre_boomeramg_relax_type_down": "SOR/Jacobi", "pc_hypre_boomeramg_relax_type_up": "backward-SOR/Jacobi"},
 }
 
 
@@ -185,13 +191,21 @@ class ReusePolicy:
     """When a PPE solve rebuilds its preconditioner (``solver.pc_reuse``): no PETSc here,
     only counts, so that every rank takes the same decision and a checkpoint can hold it.
 
-    A preconditioner serves up to ``pc_reuse`` solves, unless a solve with it took more
-    than 3 iterations beyond the fresh count (the system has drifted away from it), or a
-    stale solve gave up at its leash lately (the back-off).  A changed row layout, or
-    ``pc_reuse`` = 0, always rebuilds.
+    The rule is the rent-or-buy argument of online algorithms (the ski-rental problem): a
+    kept preconditioner costs, at each solve, the iterations beyond the fresh count that
+    the system's drift has added; a rebuild costs one set-up, about ``SETUP_COST``
+    iterations.  So the preconditioner is rebuilt once the extra iterations since its
+    set-up add up to one set-up, which is never more than twice the cost of the best
+    choice in hindsight.  It serves at most ``pc_reuse`` solves, and after a stale solve
+    gave up at its leash (:meth:`stale_limit`) reuse waits 1, 2, 4 ... steps (the
+    back-off).  A changed row layout, or ``pc_reuse`` = 0, always rebuilds.
     """
 
-    STATE = ("setups", "retries", "wasted_iterations", "since_setup", "its_fresh", "its_last", "backoff", "wait")
+    STATE = ("setups", "retries", "wasted_iterations", "since_setup", "its_fresh", "its_last", "backoff", "wait",
+             "extra")
+    # one BoomerAMG set-up in CG iterations (V-cycle plus MatMult): 15-19 on the seed case's
+    # 3162 rows on this machine (the cost model of docs/performance.md, bench/cost_model.py)
+    SETUP_COST = 20
 
     def __init__(self, pc_reuse):
         self.pc_reuse = pc_reuse
@@ -203,9 +217,10 @@ class ReusePolicy:
         self.its_last = 0            # iterations of the last solve
         self.backoff = 0             # steps to skip reuse after a stale solve gave up (doubles)
         self.wait = 0
+        self.extra = 0               # iterations beyond the fresh count since the last set-up
 
     def expired(self):
-        return self.since_setup >= self.pc_reuse or self.its_last > self.its_fresh + 3 or self.wait > 0
+        return self.since_setup >= self.pc_reuse or self.extra >= self.SETUP_COST or self.wait > 0
 
     def rebuild_due(self):
         """Whether the next solve on the same rows rebuilds."""
@@ -220,15 +235,15 @@ class ReusePolicy:
         return rebuild
 
     def stale_limit(self, max_it):
-        """Iteration leash of a solve with a reused preconditioner: 2 n_fresh + 2.
+        """Iteration leash of a solve with a reused preconditioner:
+        max(2 n_fresh + 2, n_fresh + SETUP_COST).
 
-        CG's cost is iterations x V-cycles, and a BoomerAMG set-up costs a few V-cycles
-        (bench/amg_cost.py), so a stale preconditioner that needs more than about twice the
-        fresh count is already dearer than a rebuild plus a fresh solve; past the leash
-        the solve stops and is repeated with a rebuilt preconditioner.  The worst case
-        therefore costs (3 n_fresh + 2) iterations plus one set-up, never max_it.
+        Past it, a rebuild plus a fresh solve would have been cheaper, so the solve stops
+        and is repeated with a rebuilt preconditioner; the worst case costs one leash, one
+        set-up and one fresh solve, never max_it.  n_fresh is the iteration count of the
+        last solve with a freshly built preconditioner.
         """
-        return min(max_it, 2 * self.its_fresh + 2)
+        return min(max_it, max(2 * self.its_fresh + 2, self.its_fresh + self.SETUP_COST))
 
     def record(self, rebuilt, its, its_fresh, gave_up):
         """After a solve: ``its`` iterations in all, ``its_fresh`` of them with a fresh
@@ -247,7 +262,10 @@ class ReusePolicy:
             # the reference count is the fresh solve's alone: counting the failed stale
             # attempt in it would raise the next leash each time (31 -> 124 -> 403 -> max_it)
             self.its_fresh, self.since_setup = its_fresh, 0
+            self.extra = 0
             self.setups += 1
+        else:
+            self.extra += max(0, its - self.its_fresh)
         self.since_setup += 1
         self.its_last = its
 
@@ -286,7 +304,7 @@ class PPESolver:
         """Continue from :meth:`state`; the next solve builds a fresh preconditioner, as it
         does after the checkpoint in the run that wrote it (:meth:`rebuild_next`)."""
         for k in ReusePolicy.STATE:
-            setattr(self.policy, k, state[k])
+            setattr(self.policy, k, state.get(k, 0))   # (a key a later version added starts at 0)
         self.rows_assembled, self.systems = state["rows_assembled"], state["systems"]
         lay = state["_layout"]
         self._layout = tuple(lay) if (lay and same_layout) else None
