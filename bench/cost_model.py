@@ -19,7 +19,8 @@ else running, what the same data costs at least on this machine:
 * **halo**: one raw neighbourhood ``Alltoallv`` of the bytes of one ghost update, times the
   exchanges a step needs (``EXCHANGES``: positions, wall velocity, u* and row numbers,
   pressure, u_{n+1});
-* **PPE assembly**: ``MatCreateMPIAIJWithArrays`` on the same arrays;
+* **PPE assembly**: ``MatCreateMPIAIJWithSplitArrays`` on the same arrays (with a copy of
+  the off-diagonal columns, which PETSc renumbers in place);
 * **PPE solve**: the step's mean CG iterations (+1 for the initial residual) times one
   BoomerAMG V-cycle plus one ``MatMult`` on the same matrix, plus the set-ups a step made
   times one BoomerAMG set-up on it: the solve's cost with nothing but PETSc's own work.
@@ -60,7 +61,7 @@ def worker(case_name, t0, steps, out):
     import numpy as np
     import petsc4py
 
-    petsc4py.init([])
+    petsc4py.init(["cost_model", "-no_signal_handler"] if os.environ.get("COST_DEBUG") else [])
     from mpi4py import MPI
     from numba import njit
     from petsc4py import PETSc
@@ -116,7 +117,10 @@ def worker(case_name, t0, steps, out):
     wall = comm.allreduce(time.perf_counter() - t_start, op=MPI.MAX) / steps
     sc.relations = relations
     now = {k: comm.allreduce(v, op=MPI.MAX) / steps for k, v in sim.phases.seconds.items()}
-    work = {k: comm.allreduce(v, op=MPI.SUM) / steps for k, v in work.items()}
+    fastest = {k: comm.allreduce(v, op=MPI.MIN) / steps for k, v in sim.phases.seconds.items()}
+    owned = comm.allgather(sim.parts.n_owned)
+    # summed over the ranks, but the iterations (each rank counts the same solves)
+    work = {k: (v if k == "iterations" else comm.allreduce(v, op=MPI.SUM)) / steps for k, v in work.items()}
     setups = (ppe.setups - setups0) / steps
 
     # the bounds, on the state reached (each rank its own data, then the slowest rank)
@@ -159,34 +163,35 @@ def worker(case_name, t0, steps, out):
     rows, system = sc.ppe_system(parts, nb, code, u_star, grad_p, t, 1e-3)
     diag, offdiag, rhs = system
     n = len(diag[0]) - 1
-    csr = diag if comm.size == 1 else (diag, offdiag)
+
+    def fresh():   # PETSc renumbers the off-diagonal block's columns in place: a copy each time
+        return diag if comm.size == 1 else (diag, tuple(a.copy() for a in offdiag))
 
     def create():
-        A = PETSc.Mat().createAIJWithArrays(size=((n, None), (n, None)), csr=csr, comm=comm)
+        A = PETSc.Mat().createAIJWithArrays(size=((n, None), (n, None)), csr=fresh(), comm=comm)
         A.destroy()
 
     t_create = slowest(create)
-    A = PETSc.Mat().createAIJWithArrays(size=((n, None), (n, None)), csr=csr, comm=comm)
+    A = PETSc.Mat().createAIJWithArrays(size=((n, None), (n, None)), csr=fresh(), comm=comm)
     b = A.createVecLeft()
     b.array[:] = rhs
     y = A.createVecLeft()
     t_matmult = slowest(lambda: A.mult(b, y))
-    with ppe.options():
-        pc = PETSc.PC().create(comm=comm)
-        pc.setOperators(A)
-        pc.setFromOptions()
+    with ppe.options():   # the solver's own options (BoomerAMG and its settings)
+        def new_ksp():   # as the solver builds it (a KSP from the options, then its set-up)
+            ksp = PETSc.KSP().create(comm=comm)
+            ksp.setFromOptions()
+            ksp.setOperators(A)
+            ksp.setUp()
+            return ksp
 
-        def setup():
-            pc.reset()
-            pc.setOperators(A)
-            pc.setUp()
-
-        t_setup = slowest(setup)
-        pc.setUp()
+        t_setup = slowest(lambda: new_ksp().destroy())
+        ksp = new_ksp()
+        pc = ksp.getPC()
         t_vcycle = slowest(lambda: pc.apply(b, y))
-    pc.destroy()
+    ksp.destroy()
     A.destroy()
-    its = work["iterations"] / 1.0
+    its = work["iterations"]
     bound = {
         "neighbours": t_sweep,
         "operators": PASSES * t_sweep,
@@ -197,7 +202,8 @@ def worker(case_name, t0, steps, out):
     }
     if comm.rank == 0:
         res = {"case": case_name, "ranks": comm.size, "t0": t0, "steps": steps, "ms_per_step": 1e3 * wall,
-               "now": {k: now[k] for k in PHASES}, "bound": bound, "work_per_step": work, "setups_per_step": setups,
+               "now": {k: now[k] for k in PHASES}, "fastest_rank": {k: fastest[k] for k in PHASES},
+               "owned_per_rank": owned, "bound": bound, "work_per_step": work, "setups_per_step": setups,
                "primitives": {"pair_sweep": t_sweep, "ghost_update": t_halo, "mat_create": t_create,
                               "matmult": t_matmult, "amg_setup": t_setup, "vcycle": t_vcycle}}
         with open(os.path.join(out, "cost.json"), "w") as fh:
@@ -214,18 +220,20 @@ def table(res):
     lines = [f"`cases/{res['case']}.yaml` on {res['ranks']} ranks, {res['steps']} steps from t = {res['t0']} s: "
              f"{res['ms_per_step']:.2f} ms a step; per step {w['particles']:.0f} particles (owned + ghosts), "
              f"{w['pairs']:.0f} pairs, {w['rows']:.0f} PPE rows, {w['nnz']:.0f} non-zeros, "
-             f"{w['iterations']:.2f} CG iterations, {res['setups_per_step']:.3f} set-ups.",
+             f"{w['iterations']:.2f} CG iterations, {res['setups_per_step']:.3f} set-ups; owned particles "
+             f"per rank {res['owned_per_rank']}.",
              "",
-             "| phase | now [ms/step] | now per unit | bound [ms/step] | now / bound |",
-             "|---|---|---|---|---|"]
+             "| phase | now [ms/step] | fastest rank [ms/step] | now per unit | bound [ms/step] | now / bound |",
+             "|---|---|---|---|---|---|"]
     for k, v in res["now"].items():
         b = res["bound"][k]
         unit, scale, label = UNITS[k]
         per = scale * v / max(w[unit], 1)
-        lines.append(f"| {k} | {1e3 * v:.3f} | {per:.1f} {label} | {1e3 * b:.3f} | "
-                     f"{v / b:.1f} |" if b > 0 else f"| {k} | {1e3 * v:.3f} | {per:.1f} {label} | - | - |")
+        fast = 1e3 * res["fastest_rank"][k]
+        lines.append(f"| {k} | {1e3 * v:.3f} | {fast:.3f} | {per:.1f} {label} | {1e3 * b:.3f} | "
+                     f"{v / b:.1f} |" if b > 0 else f"| {k} | {1e3 * v:.3f} | {fast:.3f} | {per:.1f} {label} | - | - |")
     tot_now, tot_b = sum(res["now"].values()), sum(res["bound"].values())
-    lines.append(f"| **all phases** | {1e3 * tot_now:.3f} | | {1e3 * tot_b:.3f} | {tot_now / tot_b:.1f} |")
+    lines.append(f"| **all phases** | {1e3 * tot_now:.3f} | | | {1e3 * tot_b:.3f} | {tot_now / tot_b:.1f} |")
     p = res["primitives"]
     lines += ["", "Primitives on this state (median, slowest rank): pair sweep "
               f"{1e3 * p['pair_sweep']:.3f} ms, ghost update {1e3 * p['ghost_update']:.3f} ms, MatCreate "

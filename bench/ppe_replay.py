@@ -114,10 +114,10 @@ def record(tmp, t0, n_systems, case_name="slosh", dt=None, extra=()):
     assemble, solve = ppe.assemble_blocks, ppe.solve
 
     def recording_assemble(diag, offdiag):
-        rows = assemble(diag, offdiag)
-        if state["on"]:
-            state["csr"] = merged_rows(diag, offdiag, ppe.A.getOwnershipRange()[0])
-        return rows
+        if state["on"]:   # before PETSc renumbers the off-diagonal columns in place
+            first = comm.exscan(len(diag[0]) - 1) or 0
+            state["csr"] = merged_rows(diag, offdiag, first)
+        return assemble(diag, offdiag)
 
     def recording_solve(rhs, guess=None):
         sol, its = solve(rhs, guess)

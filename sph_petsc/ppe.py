@@ -340,7 +340,8 @@ class PPESolver:
         """Build the distributed matrix from this rank's rows split as MPIAIJ stores them:
         ``diag`` = (indptr, cols, vals) of the columns this rank owns (numbered from 0),
         ``offdiag`` the same with global columns; int32 indices, rows sorted by column.
-        The arrays are handed to PETSc without a copy.
+        The arrays are handed to PETSc without a copy, and PETSc renumbers the off-diagonal
+        columns in place (to its compact ghost numbering): they are the matrix's from here on.
 
         Without preconditioner reuse the KSP is replaced by a new one first, which frees the
         last step's BoomerAMG hierarchy and matrix before the new matrix is built: the peak
