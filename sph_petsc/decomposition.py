@@ -145,6 +145,7 @@ class SlabDecomposition:
         recv, recv_n = self._neighbour_exchange(chunks, parts.ncols())
         send_n = np.array([len(i) for i in send_idx], dtype=np.int64)
         self._halo = (np.concatenate(send_idx) if send_idx else np.zeros(0, dtype=np.int64), send_n, recv_n)
+        self._layouts = {}
         parts.append_ghosts(Particles.unpack(recv, self.dim))
 
     def update_ghosts(self, *fields):
@@ -165,9 +166,11 @@ class SlabDecomposition:
             send[:, off:off + c.shape[1]] = c[send_all]
             off += c.shape[1]
         recv = np.empty((int(recv_n.sum()), ncols))
-        sc, rc = send_n * ncols, recv_n * ncols
-        self.graph.Neighbor_alltoallv([send, (sc, np.cumsum(sc) - sc), MPI.DOUBLE],
-                                      [recv, (rc, np.cumsum(rc) - rc), MPI.DOUBLE])
+        layout = self._layouts.get(ncols)
+        if layout is None:   # counts and displacements of this width, kept until the next exchange
+            sc, rc = send_n * ncols, recv_n * ncols
+            layout = self._layouts[ncols] = ((sc, np.cumsum(sc) - sc), (rc, np.cumsum(rc) - rc))
+        self.graph.Neighbor_alltoallv([send, layout[0], MPI.DOUBLE], [recv, layout[1], MPI.DOUBLE])
         off = 0
         for c in cols:
             w = c.shape[1]
