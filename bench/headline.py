@@ -19,6 +19,7 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 from accuracy import run_case, write_results  # noqa: E402
+from common import median_run, phase_table  # noqa: E402
 
 STEPS = ("1e-3", "auto")
 
@@ -50,9 +51,10 @@ def main():
         if not ok:
             lines.append(f"| {dt} | {runs[dt][0]['status'][:60]} | | | | | | |")
             continue
-        med = sorted(ok, key=lambda s: s["wall_seconds"])[len(ok) // 2]
+        med = median_run(ok)
         raw[dt] = {k: med.get(k) for k in ("wall_seconds", "steps", "ppe_iterations_mean", "ppe_setups",
-                                           "max_wall_elevation_left", "max_wall_elevation_right", "version")}
+                                           "ppe_retries", "max_wall_elevation_left", "max_wall_elevation_right",
+                                           "version", "phase_seconds", "status")}
         raw[dt]["wall_seconds_all"] = [s["wall_seconds"] for s in ok]
         lines.append(f"| {dt} | ok | {med['wall_seconds']:.1f} | {med['steps']} | "
                      f"{1000 * med['wall_seconds'] / med['steps']:.2f} | {med['ppe_iterations_mean']:.1f} | "
@@ -60,6 +62,7 @@ def main():
                      f"{100 * med['max_wall_elevation_right']:.1f} |")
     if len(raw) == 2:
         lines += ["", f"auto / fixed wall time: {raw['auto']['wall_seconds'] / raw['1e-3']['wall_seconds']:.2f}"]
+    lines += ["", phase_table([(f"dt {dt}", raw.get(dt)) for dt in STEPS])]
     write_results(args.out, "headline", "\n".join(lines), raw)
 
 

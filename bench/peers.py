@@ -41,6 +41,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 from accuracy import DATA, run_case, write_results  # noqa: E402
+from common import phase_table  # noqa: E402
 from sph_petsc.config import load_case  # noqa: E402
 from sph_petsc.probes import surge_front  # noqa: E402
 
@@ -197,7 +198,8 @@ def run_ours(case_file, overrides, ranks, tmp, dx):
         ts.append(float(d["time"]))
         fronts.append(surge_front(d["position"][d["kind"] == 0], dx))
     return {"status": s["status"], "wall_seconds": s["wall_seconds"], "t_final": s["t_final"], "steps": s["steps"],
-            "n_fluid": s["n_fluid"], "dt_mean": s.get("dt_mean"), "front_t": ts, "fronts": fronts}
+            "n_fluid": s["n_fluid"], "dt_mean": s.get("dt_mean"), "front_t": ts, "fronts": fronts,
+            "phase_seconds": s.get("phase_seconds", {}), "version": s.get("version")}
 
 
 def front_error(ts, fronts, a=0.1, g=9.81):
@@ -252,6 +254,9 @@ def main():
         "| scene | dx [m] | simulated [s] | fluid particles (ours / DFSPH) | status | steps | "
         "wall s per simulated s | ratio ours/DFSPH | front RMS in Z (ours / DFSPH) |",
         "|---|---|---|---|---|---|---|---|---|"] + rows)
+    version = next((r["ours"].get("version") for r in raw.values() if r["ours"].get("version")), "?")
+    table = f"sph_petsc {version}, 2 ranks, against SPlisHSPlasH DFSPH (2 OpenMP threads):\n\n" + table + \
+        "\n\nOurs, " + phase_table([(scene, r["ours"]) for scene, r in raw.items()])
     write_results(args.out, "peers", table, raw)
 
 

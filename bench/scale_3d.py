@@ -33,6 +33,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 from accuracy import run_case, write_results  # noqa: E402
+from common import median_run, phase_table  # noqa: E402
 
 CASE = "dam_break_3d.yaml"
 
@@ -89,6 +90,8 @@ def main():
             raw[f"bytes_per_particle_{r}"] = slope
             lines.append(f"* peak memory per particle on {r} rank(s) (slope between the two spacings): {slope:.0f} bytes")
         text = "\n".join(rows) + "\n\n" + "\n".join(lines)
+        text += "\n\n" + phase_table([(f"dx {dx}, {r} rank(s)", median_run(runs[(dx, r)]))
+                                        for dx in args.spacings for r in (1, 2)])
 
         if not args.skip_million:
             out = os.path.join(tmp, "million")
@@ -115,6 +118,7 @@ def main():
                      f"XDMF of {grids} grids.")
             if m["max_rank_share"]:
                 text += f" The most particles one rank held: {100 * m['max_rank_share']:.0f} % of the case."
+            text += "\n\n" + phase_table([(f"dx {args.million}, 2 ranks", s)])
     write_results(args.out, args.name, f"    .venv/bin/python {raw['command']}\n\n" + text, raw)
 
 
