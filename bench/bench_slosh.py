@@ -19,6 +19,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 from accuracy import mpi_env, mpirun  # noqa: E402
+from common import median_shares  # noqa: E402
 from sph_petsc.timing import PHASES  # noqa: E402
 
 
@@ -53,7 +54,7 @@ def main():
         sps = statistics.median(s["seconds_per_step"] for s in runs)
         base = base or sps
         its = statistics.median(s["ppe_iterations_mean"] for s in runs)
-        shares = [statistics.median(100 * s["phase_seconds"][p] / s["wall_seconds"] for s in runs) for p in PHASES]
+        shares = list(median_shares(runs).values())
         row = [str(r), f"{1e3 * sps:.2f}", f"{2e4 * sps:.0f}", f"{its:.1f}"] + [f"{v:.0f}" for v in shares]
         print("| " + " | ".join(row) + " |")
     if len(args.ranks) > 1:

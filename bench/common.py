@@ -5,6 +5,8 @@ phases are the PETSc log stages of :mod:`sph_petsc.timing` (max over ranks), sho
 milliseconds per step, with the time of the loop outside the phases as "rest".
 """
 
+import statistics
+
 from sph_petsc.timing import PHASES
 
 
@@ -35,3 +37,8 @@ def phase_table(runs):
         lines.append(f"| {label} | {s['steps']} | {1e3 * s['wall_seconds'] / max(s['steps'], 1):.2f} | "
                      + " | ".join(f"{row[k]:.2f}" for k in PHASES) + f" | {row['rest']:.2f} |")
     return "\n".join(lines)
+
+
+def median_shares(summaries, phases=PHASES):
+    """The median over ``summaries`` of each phase's share of the time loop, in per cent."""
+    return {p: statistics.median(100 * s["phase_seconds"][p] / s["wall_seconds"] for s in summaries) for p in phases}

@@ -24,6 +24,7 @@ import tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 from accuracy import run_case, write_results  # noqa: E402
+from common import median_shares  # noqa: E402
 from sph_petsc.timing import PHASES  # noqa: E402
 
 
@@ -69,7 +70,7 @@ def main():
             ss = runs[(cname, r)]
             ms = statistics.median(1e3 * s["seconds_per_step"] for s in ss)
             base = base or ms
-            shares = [statistics.median(100 * s["phase_seconds"][p] / s["wall_seconds"] for s in ss) for p in PHASES]
+            shares = list(median_shares(ss).values())
             ratio = statistics.median(s["phase_seconds"]["ppe_assembly"] / s["phase_seconds"]["ppe_solve"] for s in ss)
             peak = statistics.median(s["peak_memory_bytes"] for s in ss)
             n = ss[0]["n_fluid"] + ss[0]["n_wall"]

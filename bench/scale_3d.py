@@ -33,7 +33,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 from accuracy import run_case, write_results  # noqa: E402
-from common import median_run, phase_table  # noqa: E402
+from common import median_run, median_shares, phase_table  # noqa: E402
 
 CASE = "dam_break_3d.yaml"
 
@@ -75,8 +75,7 @@ def main():
                 sps = statistics.median(s["seconds_per_step"] for s in ss)
                 base = base or sps
                 n = ss[0]["n_fluid"] + ss[0]["n_wall"]
-                share = {p: statistics.median(100 * s["phase_seconds"][p] / s["wall_seconds"] for s in ss)
-                         for p in ("ppe_solve", "ppe_assembly", "operators", "neighbours", "halo")}
+                share = median_shares(ss, ("ppe_solve", "ppe_assembly", "operators", "neighbours", "halo"))
                 peak = statistics.median(s["peak_memory_bytes"] for s in ss)
                 raw["runs"].append({"dx": dx, "particles": n, "ranks": r, "seconds_per_step": sps,
                                     "speedup": base / sps, "shares": share, "peak_bytes": peak,

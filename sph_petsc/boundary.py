@@ -41,10 +41,21 @@ Walls
     The alternatives that were measured and rejected are in docs/alternatives.md.
 """
 
+from enum import IntEnum
+
 import numpy as np
 
-from .operators import FLUID, WALL, Row
+from .particles import FLUID, WALL
 
+
+class Row(IntEnum):
+    """PPE row codes of a particle (:func:`classify`); >= 0 is an unknown."""
+    UNKNOWN = 0
+    DIRICHLET = -1   # free surface: p prescribed
+    EXCLUDED = -2    # a wall particle outside the system (no fluid neighbour)
+
+
+# plain ints for the compiled kernels
 UNKNOWN, DIRICHLET, EXCLUDED = int(Row.UNKNOWN), int(Row.DIRICHLET), int(Row.EXCLUDED)
 
 

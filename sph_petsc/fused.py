@@ -19,7 +19,9 @@ system, the corrector, the guards.
 import numpy as np
 from numba import njit
 
-from .operators import DIRICHLET, EXCLUDED, FLUID, WALL, _sort_segment
+from .boundary import DIRICHLET, EXCLUDED
+from .operators import _sort_segment
+from .particles import FLUID, WALL
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

@@ -50,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .operators import FLUID, WALL
+from .particles import FLUID, WALL
 
 
 def cells(length, dx):

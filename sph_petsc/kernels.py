@@ -64,3 +64,18 @@ def w_dwdr(z, alpha, inv_h):
     a2 = a * a
     b2 = b * b
     return alpha * (0.25 * a2 * a - b2 * b), alpha * inv_h * (3.0 * b2 - 0.75 * a2)
+
+
+class Kernel:
+    """The cubic spline (:mod:`sph_petsc.kernels`) at smoothing length h on particles of
+    spacing dx: alpha_D, the particle volume V = dx^D, the Laplacian's guard
+    eta^2 = 0.01 h^2 (:func:`sph_petsc.operators.brookshaw_factor`), W(dx) (the anti-clustering factor of
+    :class:`sph_petsc.operators.Neighbourhood`'s ``grad_c``) and the support radius 2h."""
+
+    def __init__(self, dim, dx, h):
+        self.dim, self.dx, self.h = dim, dx, h
+        self.alpha = normalisation(dim, h)
+        self.vol = dx ** dim
+        self.eta2 = 0.01 * h * h
+        self.w_dx = w(dx, h, self.alpha)
+        self.support = SUPPORT * h

@@ -13,31 +13,15 @@ positions, kinds and neighbour CSR of one step, with its :class:`Kernel` and the
 position-only sums of :class:`Geometry`) and the fields they act on.
 """
 
-from enum import IntEnum
 from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from .kernels import SUPPORT, dwdr, normalisation, w, w_dwdr
-
-class Kind(IntEnum):
-    """Particle kinds (``Particles.kind``)."""
-    FLUID = 0
-    WALL = 1      # tank walls and structures
-
-
-class Row(IntEnum):
-    """PPE row codes of a particle (:func:`sph_petsc.boundary.classify`); >= 0 is an unknown."""
-    UNKNOWN = 0
-    DIRICHLET = -1   # free surface: p prescribed
-    EXCLUDED = -2    # a wall particle outside the system (no fluid neighbour)
-
-
-# plain ints for the compiled kernels (Numba reads module globals as constants)
-FLUID, WALL = int(Kind.FLUID), int(Kind.WALL)
-DIRICHLET, EXCLUDED = int(Row.DIRICHLET), int(Row.EXCLUDED)
+from .boundary import DIRICHLET, EXCLUDED, Row  # noqa: F401  (Row: re-exported)
+from .kernels import Kernel, dwdr, w, w_dwdr  # noqa: F401  (Kernel: re-exported)
+from .particles import FLUID, WALL, Kind  # noqa: F401  (Kind: re-exported)
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
@@ -163,21 +147,6 @@ def _geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
         if three:
             moment[i, 2] = -mz
     return wk, gk, fk, dens, asym, grad_c, lmat, n_fluid, moment
-
-
-class Kernel:
-    """The cubic spline (:mod:`sph_petsc.kernels`) at smoothing length h on particles of
-    spacing dx: alpha_D, the particle volume V = dx^D, the Laplacian's guard
-    eta^2 = 0.01 h^2 (:func:`brookshaw_factor`), W(dx) (the anti-clustering factor of
-    :func:`Neighbourhood`'s ``grad_c``) and the support radius 2h."""
-
-    def __init__(self, dim, dx, h):
-        self.dim, self.dx, self.h = dim, dx, h
-        self.alpha = normalisation(dim, h)
-        self.vol = dx ** dim
-        self.eta2 = 0.01 * h * h
-        self.w_dx = w(dx, h, self.alpha)
-        self.support = SUPPORT * h
 
 
 class Neighbourhood:

@@ -11,7 +11,19 @@ Two different numberings exist and are kept apart:
 
 from __future__ import annotations
 
+from enum import IntEnum
+
 import numpy as np
+
+
+class Kind(IntEnum):
+    """Particle kinds (``Particles.kind``)."""
+    FLUID = 0
+    WALL = 1      # tank walls and structures
+
+
+# plain ints for the compiled kernels (Numba reads module globals as constants)
+FLUID, WALL = int(Kind.FLUID), int(Kind.WALL)
 
 
 class Particles:

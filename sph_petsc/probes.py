@@ -7,7 +7,7 @@ from mpi4py import MPI
 from numba import njit
 
 from .kernels import w
-from .operators import FLUID
+from .particles import FLUID
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

@@ -16,7 +16,7 @@ from . import checkpoint, geometry
 from .checkpoint import Checkpoint
 from .decomposition import MigrationError, SlabDecomposition
 from .kernels import SUPPORT
-from .operators import FLUID
+from .particles import FLUID
 from .output import ElevationCSV, SnapshotWriter, TimeSeriesCSV, write_summary
 from .particles import Particles
 from .ppe import PPESolver, SolverError

@@ -321,3 +321,21 @@ def test_sloshing_study_claims_an_ordering_only_beyond_the_spread(tmp_path):
     assert abs(m["rise_left"] - 0.01) < 1e-4 and m["rise_both"] == 0.02 and m["rise_x020"] is None
     tc, peaks = st.cycle_peaks(str(out), 2.0)
     assert len(tc) == 10 and peaks[0] == 0.5 and abs(peaks[-1] - 0.02) < 1e-12
+
+
+@pytest.mark.bench
+def test_cost_model_benchmark_smoke(tmp_path):
+    """The cost model runs on 2 ranks, counts the work of its steps and measures a positive
+    bound for every phase that has one (the bounds are what the table compares against)."""
+    proc = run_script(["bench/cost_model.py", "--case", "slosh", "--t0", "0.005", "--steps", "5",
+                       "--out", str(tmp_path)])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    import json
+    res = json.load(open(tmp_path / "cost_model_slosh.json"))
+    assert res["ranks"] == 2 and res["steps"] == 5
+    w = res["work_per_step"]
+    assert w["rows"] == 3162 and w["pairs"] > 10 * w["particles"] > 0 and w["iterations"] > 0
+    for phase in ("neighbours", "halo", "operators", "ppe_assembly", "ppe_solve"):
+        assert res["bound"][phase] > 0 and res["now"][phase] > 0, phase
+    table = open(tmp_path / "cost_model_slosh.md").read()
+    assert table.count("\n| ") >= 6 and "V-cycle" in table
