@@ -125,7 +125,7 @@ class Solver:
     rtol: float = 1.0e-8              # PPE relative residual tolerance (-ksp_rtol)
     max_it: int = 500                 # PPE iteration limit (-ksp_max_it)
     pc_reuse: typing.Union[int, Literal["auto"]] = "auto"   # reuse the preconditioner for up to this many steps (0 = rebuild each step); auto: 20 in 2D, 0 in 3D (Solver.reuse)
-    initial_guess: Literal["zero", "previous"] = "previous"   # PPE initial guess: the last pressure p_n (the consistent projection solves for p_{n+1}), or zero
+    initial_guess: Literal["zero", "previous"] = "previous"   # PPE initial guess: the last pressure extrapolated with its last rate, p_n + dt (p_n - p_{n-1}) / dt_{n-1} (scheme._guess), or zero
     petsc_options: dict = field(default_factory=dict)   # further PETSc defaults, e.g. {pc_hypre_boomeramg_strong_threshold: 0.5}
 
     def reuse(self, dim):
