@@ -39,27 +39,39 @@ class SolverError(RuntimeError):
 CODE_DEFAULTS = {"ksp_type": "cg", "pc_type": "hypre", "pc_hypre_type": "boomeramg"}
 CG_DEFAULTS = {"ksp_norm_type": "unpreconditioned"}
 
-# BoomerAMG's code defaults by dimension, in force whenever the PC is hypre's BoomerAMG
-# (the case's solver.petsc_options and the command line win over them):
-#   2D: PMIS coarsening with extended+i interpolation truncated to 4 entries a row (De Sterck,
-#       Yang & Heys 2006; De Sterck, Falgout, Nolting & Yang 2008): fewer, sparser coarse
-#       levels, which pays where hypre's fixed costs dominate (a few thousand rows); and
-#       one forward Gauss-Seidel sweep down, one backward up (hypre's own default order,
-#       a symmetric V-cycle as CG needs) instead of PETSc's symmetric sweep both ways,
+# BoomerAMG's code defaults by dimension and size, in force whenever the PC is hypre's
+# BoomerAMG (the case's solver.petsc_options and the command line win over them):
+#   all: one forward Gauss-Seidel sweep down and one backward sweep up (hypre's own default
+#       order, a symmetric V-cycle as CG needs) instead of PETSc's symmetric sweep both ways:
 #       half the smoothing work for about 10 % more iterations;
+#   2D, fewer than SMALL_2D particles: PMIS coarsening with extended+i interpolation
+#       truncated to 4 entries a row (De Sterck, Yang & Heys 2006; De Sterck, Falgout,
+#       Nolting & Yang 2008): fewer, sparser coarse levels, which pays where hypre's fixed
+#       costs dominate; from SMALL_2D on, hypre's Falgout coarsening with classical
+#       interpolation (PETSc's settings), 1.3x cheaper at 156 000 particles;
 #   3D: hypre's advice for 3D problems (hypre manual, BoomerAMG): strong threshold 0.5, HMIS
 #       coarsening with ext+i interpolation truncated to 4 entries, aggressive coarsening on
-#       the first level, which keeps the operator complexity of the 3D pair Laplacian low;
-#       and the forward/backward sweeps of 2D.
-# Both measured against PETSc's settings (Falgout, classical) in docs/performance.md.
+#       the first level, which keeps the operator complexity of the 3D pair Laplacian low.
+# Measured in docs/performance.md (SMALL_2D lies between the two 2D sizes measured, 3162
+# and 156 488 particles; the crossover itself was not measured).
+SWEEPS = {"pc_hypre_boomeramg_relax_type_down": "SOR/Jacobi", "pc_hypre_boomeramg_relax_type_up": "backward-SOR/Jacobi"}
+SMALL_2D = 20000
 BOOMERAMG_DEFAULTS = {
-    2: {"pc_hypre_boomeramg_coarsen_type": "PMIS", "pc_hypre_boomeramg_interp_type": "ext+i",
-        "pc_hypre_boomeramg_P_max": 4, "pc_hypre_boomeramg_relax_type_down": "SOR/Jacobi",
-        "pc_hypre_boomeramg_relax_type_up": "backward-SOR/Jacobi"},
-    3: {"pc_hypre_boomeramg_strong_threshold": 0.5, "pc_hypre_boomeramg_coarsen_type": "HMIS",
-        "pc_hypre_boomeramg_interp_type": "ext+i", "pc_hypre_boomeramg_P_max": 4, "pc_hypre_boomeramg_agg_nl": 1,
-        "pc_hypre_boomeramg_relax_type_down": "SOR/Jacobi", "pc_hypre_boomeramg_relax_type_up": "backward-SOR/Jacobi"},
+    "2d_small": dict(SWEEPS, pc_hypre_boomeramg_coarsen_type="PMIS", pc_hypre_boomeramg_interp_type="ext+i",
+                     pc_hypre_boomeramg_P_max=4),
+    "2d_large": dict(SWEEPS),
+    "3d": dict(SWEEPS, pc_hypre_boomeramg_strong_threshold=0.5, pc_hypre_boomeramg_coarsen_type="HMIS",
+               pc_hypre_boomeramg_interp_type="ext+i", pc_hypre_boomeramg_P_max=4, pc_hypre_boomeramg_agg_nl=1),
 }
+
+
+def boomeramg_defaults(dim, n_particles=None):
+    """The BoomerAMG code defaults for a case of ``dim`` and ``n_particles`` (None: small)."""
+    if dim == 3:
+        return BOOMERAMG_DEFAULTS["3d"]
+    if dim == 2:
+        return BOOMERAMG_DEFAULTS["2d_large" if (n_particles or 0) >= SMALL_2D else "2d_small"]
+    return {}
 
 
 def _option_text(v):
@@ -70,19 +82,19 @@ def _option_text(v):
     return str(v)
 
 
-def solver_options(rtol, max_it, petsc_options=None, dim=None):
+def solver_options(rtol, max_it, petsc_options=None, dim=None, n_particles=None):
     """The options a PPE solver puts into PETSc's database: the code's defaults, the case's
     tolerances and ``solver.petsc_options``, for CG (unless the command line chose another
     KSP) the stopping test on the true residual, and for BoomerAMG (unless the case or the
-    command line chose another PC) the settings of ``BOOMERAMG_DEFAULTS`` for ``dim``."""
+    command line chose another PC) :func:`boomeramg_defaults` for ``dim`` and ``n_particles``."""
     options = dict(CODE_DEFAULTS, ksp_rtol=rtol, ksp_max_it=max_it)
     options.update(petsc_options or {})
     db = PETSc.Options()
     if db.getString("ksp_type", _option_text(options["ksp_type"])) == "cg":
         options = dict(CG_DEFAULTS, **options)
-    if dim in BOOMERAMG_DEFAULTS and db.getString("pc_type", _option_text(options["pc_type"])) == "hypre" and \
+    if db.getString("pc_type", _option_text(options["pc_type"])) == "hypre" and \
             db.getString("pc_hypre_type", _option_text(options.get("pc_hypre_type"))) == "boomeramg":
-        options = dict(BOOMERAMG_DEFAULTS[dim], **options)
+        options = dict(boomeramg_defaults(dim, n_particles), **options)
     return options
 
 
@@ -274,13 +286,13 @@ class PPESolver:
     """Assemble and solve A x = b each step with one persistent KSP; the preconditioner
     is rebuilt or kept by a :class:`ReusePolicy`."""
 
-    def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0, dim=None):
+    def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0, dim=None, n_particles=None):
         self.comm = comm
         self.pc_reuse = pc_reuse
         self.policy = ReusePolicy(pc_reuse)
         self.rows_assembled = 0      # global rows over all assembled systems (summary: rows per system)
         self.systems = 0
-        self.options = ScopedOptions(solver_options(rtol, max_it, petsc_options, dim))
+        self.options = ScopedOptions(solver_options(rtol, max_it, petsc_options, dim, n_particles))
         self._fresh_next = False     # the next solve builds a new KSP and preconditioner
         self.ksp = self._new_ksp()
         self.max_it = self.ksp.getTolerances()[3]   # after the options: -ksp_max_it wins

@@ -105,14 +105,18 @@ class Simulation:
         self.decomp = SlabDecomposition(comm, case.dim, SUPPORT * case.particles.h, x_lo, x_hi, skin=dx,
                                         weight=particle_work)
         self.phases = Phases()
-        s = case.solver
-        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.reuse(case.dim), case.dim)
-        self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
         if self.resume is None:
             a, b = self.decomp.slab
-            parts = initial_particles(case, a, b)
-            self.parts = self.decomp.maybe_rebalance(parts, dx / 4, force=True)
-            own = self.parts.kind[:self.parts.n_owned]
+            parts = self.decomp.maybe_rebalance(initial_particles(case, a, b), dx / 4, force=True)
+            own = parts.kind[:parts.n_owned]
+            n_all = comm.allreduce(parts.n_owned, op=MPI.SUM)
+        else:
+            n_all = self.resume.state["n_fluid"] + self.resume.state["n_wall"]
+        s = case.solver   # the solver's defaults depend on the dimension and the size (ppe.boomeramg_defaults)
+        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.reuse(case.dim), case.dim, n_all)
+        self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
+        if self.resume is None:
+            self.parts = parts
             self.n_fluid = comm.allreduce(int((own == FLUID).sum()), op=MPI.SUM)
             self.n_wall = comm.allreduce(int((own != FLUID).sum()), op=MPI.SUM)
             self.n_spilled = 0

@@ -339,3 +339,22 @@ def test_cost_model_benchmark_smoke(tmp_path):
         assert res["bound"][phase] > 0 and res["now"][phase] > 0, phase
     table = open(tmp_path / "cost_model_slosh.md").read()
     assert table.count("\n| ") >= 6 and "V-cycle" in table
+
+
+def test_boomeramg_defaults_by_dimension_and_size():
+    """The code's BoomerAMG settings follow the case's dimension and size, and the case's
+    own solver.petsc_options win over them (the measurements: docs/performance.md)."""
+    from sph_petsc.ppe import SMALL_2D, solver_options
+    small = solver_options(1e-8, 500, None, 2, 3162)
+    large = solver_options(1e-8, 500, None, 2, SMALL_2D)
+    three = solver_options(1e-8, 500, None, 3, 26782)
+    assert small["pc_hypre_boomeramg_coarsen_type"] == "PMIS" and small["pc_hypre_boomeramg_P_max"] == 4
+    assert "pc_hypre_boomeramg_coarsen_type" not in large   # hypre's Falgout
+    assert three["pc_hypre_boomeramg_coarsen_type"] == "HMIS" and three["pc_hypre_boomeramg_strong_threshold"] == 0.5
+    for o in (small, large, three):
+        assert o["pc_hypre_boomeramg_relax_type_down"] == "SOR/Jacobi"
+        assert o["pc_hypre_boomeramg_relax_type_up"] == "backward-SOR/Jacobi"
+    case = solver_options(1e-8, 500, {"pc_hypre_boomeramg_coarsen_type": "Falgout"}, 2, 3162)
+    assert case["pc_hypre_boomeramg_coarsen_type"] == "Falgout"
+    other = solver_options(1e-8, 500, {"pc_type": "gamg"}, 2, 3162)
+    assert not any(k.startswith("pc_hypre_boomeramg") for k in other)   # only for BoomerAMG
