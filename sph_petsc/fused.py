@@ -20,7 +20,8 @@ import numpy as np
 from numba import njit
 
 from .boundary import DIRICHLET, EXCLUDED
-from .operators import _sort_segment
+from .csr import sort_segment
+from .operators import _block_sizes
 from .particles import FLUID, WALL
 
 
@@ -102,30 +103,7 @@ def ppe_system(x, u_star, p_ref, kind, row, own_num, fixed_diag, dirichlet, lmat
     consistent = grad_p.shape[0] == n_rows
     full = fixed_diag > 0.0
     relax = relax_rate > 0.0
-    n_unknown = 0
-    for i in range(n_rows):
-        if row[i] >= 0 or full:
-            n_unknown += 1
-    di = np.zeros(n_unknown + 1, dtype=np.int32)
-    oi = np.zeros(n_unknown + 1, dtype=np.int32)
-    r_i = 0
-    for i in range(n_rows):   # exact sizes first (integers only)
-        nd, no = 1, 0
-        if row[i] >= 0:
-            wall_i = kind[i] == WALL
-            for k in range(indptr[i], indptr[i + 1]):
-                j = indices[k]
-                c = row[j]
-                if c >= 0 and not (wall_i and kind[j] == WALL):
-                    if first <= c < last:
-                        nd += 1
-                    else:
-                        no += 1
-        elif not full:
-            continue
-        di[r_i + 1] = di[r_i] + nd
-        oi[r_i + 1] = oi[r_i] + no
-        r_i += 1
+    n_unknown, di, oi = _block_sizes(kind, row, n_rows, indptr, indices, full, first, last)
     dj = np.empty(di[n_unknown], dtype=np.int32)
     da = np.empty(di[n_unknown])
     oj = np.empty(oi[n_unknown], dtype=np.int32)
@@ -214,9 +192,9 @@ def ppe_system(x, u_star, p_ref, kind, row, own_num, fixed_diag, dirichlet, lmat
         dj[slot] = own
         da[slot] = diag
         if unsorted_d:
-            _sort_segment(dj, da, pd, md)
+            sort_segment(dj, da, pd, md)
         if unsorted_o:
-            _sort_segment(oj, oa, oi[r_i], mo)
+            sort_segment(oj, oa, oi[r_i], mo)
         if wall_i:
             src = wsum
         else:

@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from .boundary import DIRICHLET, EXCLUDED, Row  # noqa: F401  (Row: re-exported)
+from .csr import sort_segment
 from .kernels import Kernel, dwdr, w, w_dwdr  # noqa: F401  (Kernel: re-exported)
 from .particles import FLUID, WALL, Kind  # noqa: F401  (Kind: re-exported)
 
@@ -647,29 +648,10 @@ def laplacian(nb, f):
 
 
 @njit(cache=True, inline="always")
-def _sort_segment(cols, vals, a, b):
-    """Insertion sort of cols[a:b] (vals alongside).  Adaptive: O(b - a) on a sorted
-    segment, which is what a row of particles stored in cell order gives
-    (:func:`sph_petsc.neighbors.cell_order`), plus one move per inversion."""
-    for k in range(a + 1, b):
-        c, v = cols[k], vals[k]
-        m = k - 1
-        while m >= a and cols[m] > c:
-            cols[m + 1] = cols[m]
-            vals[m + 1] = vals[m]
-            m -= 1
-        cols[m + 1] = c
-        vals[m + 1] = v
-
-
-@njit(cache=True, fastmath=True, error_model="numpy")
-def _ppe_blocks(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, indptr, indices, fk, vol,
-                grad_ref, first, last):
-    """The kernel of :func:`ppe_blocks` (see there): a counting pass (integers only) for
-    the exact sizes, then one pass that writes both blocks and the right-hand side."""
-    dim = x.shape[1]
-    consistent = grad_ref.shape[0] == n_rows
-    full = fixed_diag > 0.0
+def _block_sizes(kind, row, n_rows, indptr, indices, full, first, last):
+    """Row pointers of the PPE's diagonal and off-diagonal blocks (the exact sizes, from
+    integers only): a row per unknown (per owned particle if ``full``), the diagonal and
+    one entry per unknown neighbour, no wall-wall pairs.  Returns (n_rows_of_A, di, oi)."""
     n_unknown = 0
     for i in range(n_rows):
         if row[i] >= 0 or full:
@@ -694,6 +676,18 @@ def _ppe_blocks(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows
         di[r_i + 1] = di[r_i] + nd
         oi[r_i + 1] = oi[r_i] + no
         r_i += 1
+    return n_unknown, di, oi
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _ppe_blocks(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, indptr, indices, fk, vol,
+                grad_ref, first, last):
+    """The kernel of :func:`ppe_blocks` (see there): a counting pass (integers only) for
+    the exact sizes, then one pass that writes both blocks and the right-hand side."""
+    dim = x.shape[1]
+    consistent = grad_ref.shape[0] == n_rows
+    full = fixed_diag > 0.0
+    n_unknown, di, oi = _block_sizes(kind, row, n_rows, indptr, indices, full, first, last)
     dj = np.empty(di[n_unknown], dtype=np.int32)
     da = np.empty(di[n_unknown])
     oj = np.empty(oi[n_unknown], dtype=np.int32)
@@ -737,8 +731,8 @@ def _ppe_blocks(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows
                 b += a * dirichlet[j]
         da[pd] = diag
         rhs[r_i] = b
-        _sort_segment(dj, da, pd, md)
-        _sort_segment(oj, oa, oi[r_i], mo)
+        sort_segment(dj, da, pd, md)
+        sort_segment(oj, oa, oi[r_i], mo)
         r_i += 1
     return (di, dj, da), (oi, oj, oa), rhs
 

@@ -26,6 +26,8 @@ import numpy as np
 from numba import njit
 from petsc4py import PETSc
 
+from .csr import sort_segment
+
 
 class SolverError(RuntimeError):
     """The KSP did not converge; raised on every rank (the reason is collective)."""
@@ -129,20 +131,6 @@ _REASONS = {getattr(PETSc.KSP.ConvergedReason, k): k for k in dir(PETSc.KSP.Conv
 
 
 @njit(cache=True)
-def _sort_row(cols, vals, a, b):
-    """Insertion sort of cols[a:b] (and vals alongside): rows are short (tens of entries)."""
-    for k in range(a + 1, b):
-        c, v = cols[k], vals[k]
-        m = k - 1
-        while m >= a and cols[m] > c:
-            cols[m + 1] = cols[m]
-            vals[m + 1] = vals[m]
-            m -= 1
-        cols[m + 1] = c
-        vals[m + 1] = v
-
-
-@njit(cache=True)
 def split_csr(indptr, cols, vals, first, last):
     """Split local rows with global columns into the diagonal block (columns in
     [first, last), renumbered from 0) and the off-diagonal block (global columns), each
@@ -187,7 +175,7 @@ def split_csr(indptr, cols, vals, first, last):
                 oj[q] = c
                 oa[q] = vals[k]
                 q += 1
-        _sort_row(oj, oa, oi[i], oi[i + 1])
+        sort_segment(oj, oa, oi[i], oi[i + 1])
     dj = np.empty(nnz_d, dtype=np.int32)
     da = np.empty(nnz_d)
     fill = di[:-1].copy()
