@@ -21,7 +21,7 @@ from numba import njit
 
 from .boundary import DIRICHLET, EXCLUDED
 from .csr import sort_segment
-from .operators import _block_sizes
+from .operators import _block_sizes, shift_row
 from .particles import FLUID, WALL
 
 
@@ -339,20 +339,7 @@ def guards_and_shift(x, u, kind, surface, grad_c, n_rows, indptr, indices, r_flu
         if r_wall > 0.0:
             contacts += _wall_contact_row(x, out, i, near, n_near)
         if shifting > 0.0:
-            speed = 0.0
-            g2 = 0.0
-            for d in range(dim):
-                speed += out[i, d] * out[i, d]
-                g2 += grad_c[i, d] * grad_c[i, d]
-            diff = shifting * h * np.sqrt(speed) * dt
-            for d in range(dim):
-                dr[i, d] = -diff * grad_c[i, d]
-            if surface[i] and g2 > 0.0:
-                dn = 0.0
-                for d in range(dim):
-                    dn += dr[i, d] * grad_c[i, d]
-                for d in range(dim):
-                    dr[i, d] -= dn * grad_c[i, d] / g2
+            shift_row(grad_c, out, i, surface[i], h, dt, shifting, dr)
             if r_wall > 0.0:
                 _wall_contact_row(x, dr, i, near, n_near)
     return out, dr, collisions, contacts

@@ -532,27 +532,32 @@ def shifting(nb, u, surface, dt, coeff):
     return _shifting(nb.geo.grad_c, u, nb.kind, surface, nb.n, nb.kernel.h, dt, coeff)
 
 
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
+def shift_row(grad_c, u, i, surface_i, h, dt, coeff, dr):
+    """dr_i of :func:`shifting` for one fluid row i (written into ``dr[i]``)."""
+    dim = grad_c.shape[1]
+    speed = 0.0
+    g2 = 0.0
+    for d in range(dim):
+        speed += u[i, d] * u[i, d]
+        g2 += grad_c[i, d] * grad_c[i, d]
+    diff = coeff * h * np.sqrt(speed) * dt
+    for d in range(dim):
+        dr[i, d] = -diff * grad_c[i, d]
+    if surface_i and g2 > 0.0:
+        dn = 0.0
+        for d in range(dim):
+            dn += dr[i, d] * grad_c[i, d]
+        for d in range(dim):
+            dr[i, d] -= dn * grad_c[i, d] / g2
+
+
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
-    dim = grad_c.shape[1]
-    dr = np.zeros((n_rows, dim))
+    dr = np.zeros((n_rows, grad_c.shape[1]))
     for i in range(n_rows):
-        if kind[i] != FLUID:
-            continue
-        speed = 0.0
-        g2 = 0.0
-        for d in range(dim):
-            speed += u[i, d] * u[i, d]
-            g2 += grad_c[i, d] * grad_c[i, d]
-        diff = coeff * h * np.sqrt(speed) * dt
-        for d in range(dim):
-            dr[i, d] = -diff * grad_c[i, d]
-        if surface[i] and g2 > 0.0:
-            dn = 0.0
-            for d in range(dim):
-                dn += dr[i, d] * grad_c[i, d]
-            for d in range(dim):
-                dr[i, d] -= dn * grad_c[i, d] / g2
+        if kind[i] == FLUID:
+            shift_row(grad_c, u, i, surface[i], h, dt, coeff, dr)
     return dr
 
 
