@@ -21,7 +21,7 @@ from numba import njit
 
 from .boundary import DIRICHLET, EXCLUDED
 from .csr import sort_segment
-from .operators import _block_sizes, shift_row
+from .operators import _block_sizes, pressure_acceleration_row, shift_row
 from .particles import FLUID, WALL
 
 
@@ -224,27 +224,15 @@ def correct(x, p, kind, lmat, n_rows, indptr, indices, gk, rho, dt, u_star):
     :func:`~sph_petsc.operators.pressure_acceleration`), 0 on walls (at rest); with room
     for the ghost rows (the halo's to fill)."""
     dim = x.shape[1]
-    three = dim == 3
     out = np.empty((x.shape[0], dim))
     for i in range(n_rows):
         if kind[i] != FLUID:
             for a in range(dim):
                 out[i, a] = 0.0
             continue
-        xi, yi = x[i, 0], x[i, 1]
-        zi = x[i, 2] if three else 0.0
-        pi = p[i]
-        gx = gy = gz = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            f = (p[j] - pi) * gk[k]
-            gx += f * (xi - x[j, 0])
-            gy += f * (yi - x[j, 1])
-            if three:
-                gz += f * (zi - x[j, 2])
+        acc = pressure_acceleration_row(x, p, lmat, i, indptr, indices, gk, rho)
         for a in range(dim):
-            acc = -(lmat[i, a, 0] * gx + lmat[i, a, 1] * gy + (lmat[i, a, 2] * gz if three else 0.0)) / rho
-            out[i, a] = u_star[i, a] + dt * acc
+            out[i, a] = u_star[i, a] + dt * acc[a]
     return out
 
 

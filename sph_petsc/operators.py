@@ -188,27 +188,38 @@ class Neighbourhood:
         return self.n, self.indptr, self.indices
 
 
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
+def pressure_acceleration_row(x, p, lmat, i, indptr, indices, gk, rho):
+    """-(1/rho) L_i sum_j V_j (p_j - p_i) grad_i W_ij of row i (:func:`pressure_acceleration`),
+    as an (x, y, z) tuple (z = 0 in 2D)."""
+    three = x.shape[1] == 3
+    xi, yi = x[i, 0], x[i, 1]
+    zi = x[i, 2] if three else 0.0
+    pi = p[i]
+    gx = gy = gz = 0.0   # sum_j V_j (p_j - p_i) grad_i W_ij, then L_i times it once
+    for k in range(indptr[i], indptr[i + 1]):
+        j = indices[k]
+        f = (p[j] - pi) * gk[k]
+        gx += f * (xi - x[j, 0])
+        gy += f * (yi - x[j, 1])
+        if three:
+            gz += f * (zi - x[j, 2])
+    L = lmat[i]
+    ax = -(L[0, 0] * gx + L[0, 1] * gy + (L[0, 2] * gz if three else 0.0)) / rho
+    ay = -(L[1, 0] * gx + L[1, 1] * gy + (L[1, 2] * gz if three else 0.0)) / rho
+    az = -(L[2, 0] * gx + L[2, 1] * gy + L[2, 2] * gz) / rho if three else 0.0
+    return ax, ay, az
+
+
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, gk, rho):
     dim = x.shape[1]
-    three = dim == 3
     out = np.zeros((n_rows, dim))
     for i in range(n_rows):
-        if kind[i] != FLUID:
-            continue
-        xi, yi = x[i, 0], x[i, 1]
-        zi = x[i, 2] if three else 0.0
-        pi = p[i]
-        gx = gy = gz = 0.0   # sum_j V_j (p_j - p_i) grad_i W_ij, then L_i times it once
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            f = (p[j] - pi) * gk[k]
-            gx += f * (xi - x[j, 0])
-            gy += f * (yi - x[j, 1])
-            if three:
-                gz += f * (zi - x[j, 2])
-        for a in range(dim):
-            out[i, a] = -(lmat[i, a, 0] * gx + lmat[i, a, 1] * gy + (lmat[i, a, 2] * gz if three else 0.0)) / rho
+        if kind[i] == FLUID:
+            acc = pressure_acceleration_row(x, p, lmat, i, indptr, indices, gk, rho)
+            for a in range(dim):
+                out[i, a] = acc[a]
     return out
 
 

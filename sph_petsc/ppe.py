@@ -276,7 +276,6 @@ class PPESolver:
 
     def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0, dim=None, n_particles=None):
         self.comm = comm
-        self.pc_reuse = pc_reuse
         self.policy = ReusePolicy(pc_reuse)
         self.rows_assembled = 0      # global rows over all assembled systems (summary: rows per system)
         self.systems = 0
@@ -287,6 +286,7 @@ class PPESolver:
         self.A = None
         self._layout = None
 
+    pc_reuse = property(lambda self: self.policy.pc_reuse)
     # the summary's counters
     setups = property(lambda self: self.policy.setups)
     retries = property(lambda self: self.policy.retries)

@@ -254,8 +254,7 @@ class SMACScheme:
         unknown = rows.unknown
         n = len(unknown)
         with self.phases("ppe_assembly"):
-            self.ppe.assemble_blocks(diag, offdiag)
-        del system, diag, offdiag   # PETSc holds them now
+            self.ppe.assemble_blocks(diag, offdiag)   # (the blocks are the matrix's storage from here on)
         with self.phases("ppe_solve"):
             sol, its = self.ppe.solve(rhs, self._guess(parts, rows, dt))
         with self.phases("operators"):

@@ -109,19 +109,16 @@ class Simulation:
             a, b = self.decomp.slab
             parts = self.decomp.maybe_rebalance(initial_particles(case, a, b), dx / 4, force=True)
             own = parts.kind[:parts.n_owned]
-            n_all = comm.allreduce(parts.n_owned, op=MPI.SUM)
+            self.n_fluid = comm.allreduce(int((own == FLUID).sum()), op=MPI.SUM)
+            self.n_wall = comm.allreduce(int((own != FLUID).sum()), op=MPI.SUM)
+            self.n_spilled = 0
+            n_all = self.n_fluid + self.n_wall
         else:
             n_all = self.resume.state["n_fluid"] + self.resume.state["n_wall"]
         s = case.solver   # the solver's defaults depend on the dimension and the size (ppe.boomeramg_defaults)
         self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.reuse(case.dim), case.dim, n_all)
         self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
-        if self.resume is None:
-            self.parts = parts
-            self.n_fluid = comm.allreduce(int((own == FLUID).sum()), op=MPI.SUM)
-            self.n_wall = comm.allreduce(int((own != FLUID).sum()), op=MPI.SUM)
-            self.n_spilled = 0
-        else:
-            self.parts = self._restore(self.resume)
+        self.parts = parts if self.resume is None else self._restore(self.resume)
         self.max_rank_owned = comm.allreduce(self.parts.n_owned, op=MPI.MAX)   # no rank holds the whole case
         self.elevation = WallElevation(case)
         self.gauges = Gauges(case) if case.probes.gauges or case.probes.pressure else None
