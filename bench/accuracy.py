@@ -63,10 +63,11 @@ def mpirun(ranks, *args):
     return ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, *args]
 
 
-def run_case(case, out, overrides, ranks):
-    """Run a case file (a name in cases/, or a path) on ``ranks`` ranks into ``out``; return
-    its summary.json, or a stand-in with ``status: aborted: ...`` when it wrote none."""
-    cmd = mpirun(ranks, "-m", "sph_petsc", os.path.join(ROOT, "cases", case), "--out", out, "--quiet")
+def run_case(case, out, overrides, ranks, args=()):
+    """Run a case file (a name in cases/, or a path) on ``ranks`` ranks into ``out`` (with
+    the further CLI ``args``); return its summary.json, or a stand-in with
+    ``status: aborted: ...`` when it wrote none."""
+    cmd = mpirun(ranks, "-m", "sph_petsc", os.path.join(ROOT, "cases", case), "--out", out, "--quiet", *args)
     for o in overrides:
         cmd += ["--set", o]
     proc = subprocess.run(cmd, env=mpi_env(), cwd=ROOT, capture_output=True, text=True)

@@ -73,6 +73,8 @@ def build_parser():
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a case value, e.g. --set time.t_end=2 (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--threads", type=int, default=1, metavar="N",
+                   help="Numba threads per rank for the passes over the pairs (default 1; ranks x threads = cores)")
     return p
 
 
@@ -95,6 +97,11 @@ def main(argv=None):
     unknown = [a for a in rest if a.startswith("--")]
     if unknown:
         return _fail(f"sph-petsc: error: unknown option {unknown[0]} (PETSc options take one dash)", EXIT_BAD_INPUT)
+    if args.threads < 1 or args.threads > (os.cpu_count() or 1):
+        return _fail(f"sph-petsc: error: --threads {args.threads}: give 1 to {os.cpu_count()} (this machine's cores)",
+                     EXIT_BAD_INPUT)
+    if "numba" not in sys.modules:   # Numba reads its thread count once, at import
+        os.environ["NUMBA_NUM_THREADS"] = str(args.threads)
     if (args.case is None) == (args.resume is None):
         return _fail("sph-petsc: error: give a case file or --resume RUN_DIR (one of them)", EXIT_BAD_INPUT)
     if args.resume and args.out:
@@ -140,7 +147,7 @@ def main(argv=None):
     out = args.resume or args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.case))[0])
     try:
         summary = Simulation(case, comm, out, quiet=args.quiet, resume=checkpoint, stop=stop,
-                             petsc_args=rest).run()
+                             petsc_args=rest, threads=args.threads).run()
     except (SolverError, MigrationError, BlowUpError) as e:
         return _fail(f"sph-petsc: run stopped: {e} (summary in {out}/summary.json)", EXIT_RUN_FAILED)
     except Exception:

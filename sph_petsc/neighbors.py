@@ -13,7 +13,10 @@ The result is a CSR structure ``(indptr, indices)`` over the query rows
 """
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from . import threads
+from .threads import chunk
 
 
 @njit(cache=True)
@@ -55,63 +58,108 @@ def _cell_sorted(x, order):
     return xs
 
 
+@njit(cache=True, inline="always")
+def _row2(x, xs, i, lo_cell, cell, ncell, start, order, radius2, out, m, cap):
+    """Scan of the 3x3 cells around particle i (2D): writes its neighbours at
+    ``out[m:cap]``, returns m + their count (the count goes on past ``cap``)."""
+    nx, nz = ncell[0], ncell[1]
+    xi, zi = x[i, 0], x[i, 1]
+    cx = min(max(int(np.floor(xi / cell)) - lo_cell[0], 0), nx - 1)
+    cz = min(max(int(np.floor(zi / cell)) - lo_cell[1], 0), nz - 1)
+    for a in range(max(cx - 1, 0), min(cx + 2, nx)):
+        for b in range(max(cz - 1, 0), min(cz + 2, nz)):
+            k = a * nz + b
+            for s in range(start[k], start[k + 1]):
+                t = xi - xs[0, s]
+                u = zi - xs[1, s]
+                if t * t + u * u < radius2:
+                    j = order[s]
+                    if j != i:
+                        if m < cap:
+                            out[m] = j
+                        m += 1
+    return m
+
+
+@njit(cache=True, inline="always")
+def _row3(x, xs, i, lo_cell, cell, ncell, start, order, radius2, out, m, cap):
+    """Scan of the 3x3x3 cells around particle i (3D); see :func:`_row2`."""
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+    cx = min(max(int(np.floor(xi / cell)) - lo_cell[0], 0), nx - 1)
+    cy = min(max(int(np.floor(yi / cell)) - lo_cell[1], 0), ny - 1)
+    cz = min(max(int(np.floor(zi / cell)) - lo_cell[2], 0), nz - 1)
+    for a in range(max(cx - 1, 0), min(cx + 2, nx)):
+        for b in range(max(cy - 1, 0), min(cy + 2, ny)):
+            for c in range(max(cz - 1, 0), min(cz + 2, nz)):
+                k = (a * ny + b) * nz + c
+                for s in range(start[k], start[k + 1]):
+                    t = xi - xs[0, s]
+                    u = yi - xs[1, s]
+                    v = zi - xs[2, s]
+                    if t * t + u * u + v * v < radius2:
+                        j = order[s]
+                        if j != i:
+                            if m < cap:
+                                out[m] = j
+                            m += 1
+    return m
+
+
 @njit(cache=True)
-def _scan2(x, xs, n_query, lo_cell, cell, ncell, start, order, radius2, indptr, indices):
-    """2D scan of the 3x3 cells around each query particle; returns the pair count.
+def _scan(x, xs, n_query, lo_cell, cell, ncell, start, order, radius2, indptr, indices):
+    """Neighbour rows of the query particles in one pass; returns the pair count.
 
     Writes the first ``len(indices)`` pairs; the caller retries with a larger array when
     the returned count exceeds it.
     """
     cap = indices.shape[0]
-    nx, nz = ncell[0], ncell[1]
+    three = x.shape[1] == 3
     m = 0
     for i in range(n_query):
-        xi, zi = x[i, 0], x[i, 1]
-        cx = min(max(int(np.floor(xi / cell)) - lo_cell[0], 0), nx - 1)
-        cz = min(max(int(np.floor(zi / cell)) - lo_cell[1], 0), nz - 1)
-        for a in range(max(cx - 1, 0), min(cx + 2, nx)):
-            for b in range(max(cz - 1, 0), min(cz + 2, nz)):
-                k = a * nz + b
-                for s in range(start[k], start[k + 1]):
-                    t = xi - xs[0, s]
-                    u = zi - xs[1, s]
-                    if t * t + u * u < radius2:
-                        j = order[s]
-                        if j != i:
-                            if m < cap:
-                                indices[m] = j
-                            m += 1
+        if three:
+            m = _row3(x, xs, i, lo_cell, cell, ncell, start, order, radius2, indices, m, cap)
+        else:
+            m = _row2(x, xs, i, lo_cell, cell, ncell, start, order, radius2, indices, m, cap)
         indptr[i + 1] = m
     return m
 
 
-@njit(cache=True)
-def _scan3(x, xs, n_query, lo_cell, cell, ncell, start, order, radius2, indptr, indices):
-    """3D scan of the 3x3x3 cells around each query particle; see :func:`_scan2`."""
-    cap = indices.shape[0]
-    nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    m = 0
+@njit(cache=True, parallel=True)
+def _scan_threads(x, xs, n_query, lo_cell, cell, ncell, start, order, radius2, counts, buf, n_chunks):
+    """:func:`_scan` on threads: chunk c of the rows writes into its share
+    ``buf[b0:b1]`` of the buffer and the row lengths into ``counts``; returns the pairs
+    each chunk found (more than its share: the caller retries with a larger buffer)."""
+    three = x.shape[1] == 3
+    cap = buf.shape[0]
+    found = np.zeros(n_chunks, dtype=np.int64)
+    for ch in prange(n_chunks):
+        lo, hi = chunk(ch, n_chunks, n_query)
+        b0, b1 = chunk(ch, n_chunks, cap)
+        m = b0
+        for i in range(lo, hi):
+            m0 = m
+            if three:
+                m = _row3(x, xs, i, lo_cell, cell, ncell, start, order, radius2, buf, m, b1)
+            else:
+                m = _row2(x, xs, i, lo_cell, cell, ncell, start, order, radius2, buf, m, b1)
+            counts[i] = m - m0
+        found[ch] = m - b0
+    return found
+
+
+@njit(cache=True, parallel=True)
+def _gather_chunks(buf, counts, n_query, indptr, indices, n_chunks):
+    """The chunks' shares of ``buf`` packed into one CSR (``indptr`` from ``counts``)."""
+    cap = buf.shape[0]
     for i in range(n_query):
-        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
-        cx = min(max(int(np.floor(xi / cell)) - lo_cell[0], 0), nx - 1)
-        cy = min(max(int(np.floor(yi / cell)) - lo_cell[1], 0), ny - 1)
-        cz = min(max(int(np.floor(zi / cell)) - lo_cell[2], 0), nz - 1)
-        for a in range(max(cx - 1, 0), min(cx + 2, nx)):
-            for b in range(max(cy - 1, 0), min(cy + 2, ny)):
-                for c in range(max(cz - 1, 0), min(cz + 2, nz)):
-                    k = (a * ny + b) * nz + c
-                    for s in range(start[k], start[k + 1]):
-                        t = xi - xs[0, s]
-                        u = yi - xs[1, s]
-                        v = zi - xs[2, s]
-                        if t * t + u * u + v * v < radius2:
-                            j = order[s]
-                            if j != i:
-                                if m < cap:
-                                    indices[m] = j
-                                m += 1
-        indptr[i + 1] = m
-    return m
+        indptr[i + 1] = indptr[i] + counts[i]
+    for ch in prange(n_chunks):
+        lo, hi = chunk(ch, n_chunks, n_query)
+        b0 = chunk(ch, n_chunks, cap)[0]
+        m = indptr[hi] - indptr[lo]
+        for k in range(m):
+            indices[indptr[lo] + k] = buf[b0 + k]
 
 
 @njit(cache=True)
@@ -170,16 +218,37 @@ class NeighbourSearch:
         if n == 0 or n_query == 0:
             return indptr, np.zeros(0, dtype=np.int32)
         lo_cell, ncell, start, order, xs = _prepare(x, pid, self.radius)
-        scan = _scan2 if dim == 2 else _scan3
-        args = (x, xs, n_query, lo_cell, self.radius, ncell, start, order, self.radius ** 2, indptr)
+        args = (x, xs, n_query, lo_cell, self.radius, ncell, start, order, self.radius ** 2)
+        if threads.count() > 1:
+            return indptr, self._threaded(args, n_query, indptr)
         cap = max(self._capacity, 8 * n_query)
         indices = np.empty(cap, dtype=np.int32)   # local indices: int32 halves the largest array
-        nnz = scan(*args, indices)
+        nnz = _scan(*args, indptr, indices)
         if nnz > cap:  # first call, or the flow compressed: once more with the exact size
             indices = np.empty(nnz, dtype=np.int32)
-            scan(*args, indices)
+            _scan(*args, indptr, indices)
         self._capacity = int(1.1 * nnz) + 16
         return indptr, indices[:nnz]
+
+    def _threaded(self, args, n_query, indptr, n_chunks=None):
+        """The rows on threads: each chunk into its share of a buffer of twice the last
+        pair count (chunks differ in pairs per row), then packed; a chunk that overflows
+        its share doubles the buffer."""
+        n_chunks = n_chunks or threads.n_chunks()
+        counts = np.empty(n_query, dtype=np.int64)
+        cap = max(2 * self._capacity, 16 * n_query)
+        while True:
+            buf = np.empty(cap, dtype=np.int32)
+            found = _scan_threads(*args, counts, buf, n_chunks)
+            share = np.diff(np.arange(n_chunks + 1) * cap // n_chunks)
+            if np.all(found <= share):
+                break
+            cap = 2 * max(cap, int(found.max()) * n_chunks)
+        nnz = int(found.sum())
+        indices = np.empty(nnz, dtype=np.int32)
+        _gather_chunks(buf, counts, n_query, indptr, indices, n_chunks)
+        self._capacity = int(1.1 * nnz) + 16
+        return indices
 
 
 def neighbour_lists(x, n_query, radius, pid):

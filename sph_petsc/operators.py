@@ -17,12 +17,13 @@ from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .boundary import DIRICHLET, EXCLUDED, Row  # noqa: F401  (Row: re-exported)
 from .csr import sort_segment
 from .kernels import Kernel, dwdr, w, w_dwdr  # noqa: F401  (Kernel: re-exported)
 from .particles import FLUID, WALL, Kind  # noqa: F401  (Kind: re-exported)
+from .threads import chunk, kernel
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
@@ -63,8 +64,8 @@ class Geometry(NamedTuple):
     moment: np.ndarray      # m_i = sum_j V_j F_ij (x_j - x_i), the Laplacian's first moment
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
-def _geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
+@kernel(cache=True, fastmath=True, error_model="numpy")
+def _geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx, n_chunks):
     """One pass over the pairs for every quantity of :class:`Geometry`; the per-row sums
     are kept in scalars (x, y, z components; B is symmetric), which the compiler holds in
     registers."""
@@ -80,73 +81,75 @@ def _geometry(x, kind, n_rows, indptr, indices, h, alpha, vol, eta2, w_dx):
     lmat = np.empty((n_rows, dim, dim))
     n_fluid = np.zeros(n_rows, dtype=np.int32)
     moment = np.empty((n_rows, dim))
-    b = np.zeros((dim, dim))
     w0 = w(0.0, h, alpha)
     inv_h = 1.0 / h
     inv_w_dx = 1.0 / w_dx
-    for i in range(n_rows):
-        xi, yi = x[i, 0], x[i, 1]
-        zi = x[i, 2] if three else 0.0
-        s = w0
-        gx = gy = gz = 0.0          # sum_j V_j grad_i W_ij
-        cx = cy = cz = 0.0          # the same with the anti-clustering factor
-        bxx = bxy = bxz = byy = byz = bzz = 0.0   # -B_i = sum_j V_j W'/r r r^T
-        mx = my = mz = 0.0          # sum_j V_j F_ij r_ij = -m_i
-        nf = 0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            rx = xi - x[j, 0]
-            ry = yi - x[j, 1]
-            rz = zi - x[j, 2] if three else 0.0
-            r2 = rx * rx + ry * ry + rz * rz
-            r = np.sqrt(r2)
-            wv, d = w_dwdr(r * inv_h, alpha, inv_h)
-            q2 = r2 + eta2
-            inv = 1.0 / (r * q2)    # one division for 1/r = q2 inv and 1/q2 = r inv
-            f = vol * d * (q2 * inv)
-            wk[k] = wv
-            gk[k] = f
-            fv = vol * (-2.0 * r * d * (r * inv))
-            fk[k] = fv
-            mx += fv * rx
-            my += fv * ry
-            s += wv
-            q = wv * inv_w_dx
-            fc = f * (1.0 + 0.2 * q * q * q * q)
-            gx += f * rx
-            gy += f * ry
-            cx += fc * rx
-            cy += fc * ry
-            bxx += f * rx * rx
-            bxy += f * rx * ry
-            byy += f * ry * ry
+    for ch in prange(n_chunks):
+        lo, hi = chunk(ch, n_chunks, n_rows)
+        b = np.zeros((dim, dim))
+        for i in range(lo, hi):
+            xi, yi = x[i, 0], x[i, 1]
+            zi = x[i, 2] if three else 0.0
+            s = w0
+            gx = gy = gz = 0.0          # sum_j V_j grad_i W_ij
+            cx = cy = cz = 0.0          # the same with the anti-clustering factor
+            bxx = bxy = bxz = byy = byz = bzz = 0.0   # -B_i = sum_j V_j W'/r r r^T
+            mx = my = mz = 0.0          # sum_j V_j F_ij r_ij = -m_i
+            nf = 0
+            for k in range(indptr[i], indptr[i + 1]):
+                j = indices[k]
+                rx = xi - x[j, 0]
+                ry = yi - x[j, 1]
+                rz = zi - x[j, 2] if three else 0.0
+                r2 = rx * rx + ry * ry + rz * rz
+                r = np.sqrt(r2)
+                wv, d = w_dwdr(r * inv_h, alpha, inv_h)
+                q2 = r2 + eta2
+                inv = 1.0 / (r * q2)    # one division for 1/r = q2 inv and 1/q2 = r inv
+                f = vol * d * (q2 * inv)
+                wk[k] = wv
+                gk[k] = f
+                fv = vol * (-2.0 * r * d * (r * inv))
+                fk[k] = fv
+                mx += fv * rx
+                my += fv * ry
+                s += wv
+                q = wv * inv_w_dx
+                fc = f * (1.0 + 0.2 * q * q * q * q)
+                gx += f * rx
+                gy += f * ry
+                cx += fc * rx
+                cy += fc * ry
+                bxx += f * rx * rx
+                bxy += f * rx * ry
+                byy += f * ry * ry
+                if three:
+                    mz += fv * rz
+                    gz += f * rz
+                    cz += fc * rz
+                    bxz += f * rx * rz
+                    byz += f * ry * rz
+                    bzz += f * rz * rz
+                if kind[j] == FLUID:
+                    nf += 1
+            dens[i] = s
+            asym[i] = h * np.sqrt(gx * gx + gy * gy + gz * gz)
+            grad_c[i, 0] = cx
+            grad_c[i, 1] = cy
+            b[0, 0] = -bxx
+            b[0, 1] = b[1, 0] = -bxy
+            b[1, 1] = -byy
             if three:
-                mz += fv * rz
-                gz += f * rz
-                cz += fc * rz
-                bxz += f * rx * rz
-                byz += f * ry * rz
-                bzz += f * rz * rz
-            if kind[j] == FLUID:
-                nf += 1
-        dens[i] = s
-        asym[i] = h * np.sqrt(gx * gx + gy * gy + gz * gz)
-        grad_c[i, 0] = cx
-        grad_c[i, 1] = cy
-        b[0, 0] = -bxx
-        b[0, 1] = b[1, 0] = -bxy
-        b[1, 1] = -byy
-        if three:
-            grad_c[i, 2] = cz
-            b[0, 2] = b[2, 0] = -bxz
-            b[1, 2] = b[2, 1] = -byz
-            b[2, 2] = -bzz
-        _inverse_or_identity(b, lmat[i])
-        n_fluid[i] = nf
-        moment[i, 0] = -mx
-        moment[i, 1] = -my
-        if three:
-            moment[i, 2] = -mz
+                grad_c[i, 2] = cz
+                b[0, 2] = b[2, 0] = -bxz
+                b[1, 2] = b[2, 1] = -byz
+                b[2, 2] = -bzz
+            _inverse_or_identity(b, lmat[i])
+            n_fluid[i] = nf
+            moment[i, 0] = -mx
+            moment[i, 1] = -my
+            if three:
+                moment[i, 2] = -mz
     return wk, gk, fk, dens, asym, grad_c, lmat, n_fluid, moment
 
 

@@ -13,6 +13,7 @@ import numpy as np
 from mpi4py import MPI
 
 from . import checkpoint, geometry
+from . import threads as thread_kernels
 from .checkpoint import Checkpoint
 from .decomposition import MigrationError, SlabDecomposition
 from .kernels import SUPPORT
@@ -88,8 +89,10 @@ class Simulation:
     the run at a step boundary with a checkpoint (sph_petsc.stop).
     """
 
-    def __init__(self, case, comm, out_dir, quiet=False, resume=None, stop=None, petsc_args=()):
+    def __init__(self, case, comm, out_dir, quiet=False, resume=None, stop=None, petsc_args=(), threads=1):
         self.case, self.comm, self.out_dir, self.quiet = case, comm, out_dir, quiet
+        self.threads = threads
+        thread_kernels.use(threads)   # the kernels' threads; results do not depend on them (sph_petsc.threads)
         self.petsc_args = list(petsc_args)   # the command line's PETSc options, kept for a resume
         self.rank, self.size = comm.Get_rank(), comm.Get_size()
         self.t_created = time.perf_counter()
@@ -250,13 +253,14 @@ class Simulation:
         from . import version
 
         summary = {"case": case.name, "version": comm.bcast(version() if self.rank == 0 else None),
-                   "ranks": self.size, "dim": case.dim, "n_fluid": self.n_fluid,
+                   "ranks": self.size, "threads": self.threads, "dim": case.dim, "n_fluid": self.n_fluid,
                    "n_wall": self.n_wall, "dt": tc.dt, "t_end": t_end, "steps": 0, "status": "running",
                    "solver": self.ppe.describe()}
         steps_text = "adaptive steps (CFL %.2f)" % tc.cfl if tc.adaptive else \
             "%d steps of %.3g s" % (int(round(t_end / tc.dt)), tc.dt)
-        log.info("%s: %d fluid + %d wall particles, %s on %d rank(s), PPE %s",
-                 case.name, self.n_fluid, self.n_wall, steps_text, self.size, summary["solver"])
+        log.info("%s: %d fluid + %d wall particles, %s on %d rank(s)%s, PPE %s",
+                 case.name, self.n_fluid, self.n_wall, steps_text, self.size,
+                 " x %d threads" % self.threads if self.threads > 1 else "", summary["solver"])
         if ck:
             log.info("resumed from %s: step %d, t = %.6g s (written on %d rank(s))", ck.path, ck.step, ck.time,
                      ck.ranks)
