@@ -64,6 +64,62 @@ from .neighbors import NeighbourSearch, cell_order
 
 
 
+class ConsistentProjection:
+    """``physics.projection: consistent``: the PPE solves for p_{n+1} (module docstring).
+
+    u* leaves out G p_n; the source carries the moment term -m_i . G p_n; the free surface
+    and the wall rows' reference pressure are 0 (p_{n+1} itself is prescribed there); the
+    corrector applies G p_{n+1} = G (p_n + p')."""
+
+    name = "consistent"
+    pressure_in_predictor = False
+
+    def wall_reference(self, p):
+        """The wall rows' reference pressure p_ref (operators.wall_rhs)."""
+        return np.zeros_like(p)
+
+    def moment_gradient(self, grad_p, dim):
+        """G p_n for the moment correction -V_i m_i . G p_n (0 rows: none)."""
+        return grad_p
+
+    def increment(self, solution, p, prescribed):
+        """p' on the owned rows from the solve's ``solution`` (p_{n+1}; 0 where prescribed)."""
+        solution[prescribed] = 0.0
+        return solution - p
+
+    def applied(self, p, p_prime):
+        """The pressure whose gradient the corrector applies."""
+        return p + p_prime
+
+
+class IncrementProjection:
+    """``physics.projection: increment``: the seed's form as printed, the PPE solves for
+    p' = p_{n+1} - p_n (module docstring).
+
+    u* carries -dt G p_n / rho; no moment term; the prescribed rows and the wall rows'
+    reference pressure are p' = -p_n (p_{n+1} = 0 at the surface); the corrector applies
+    G p'."""
+
+    name = "increment"
+    pressure_in_predictor = True
+
+    def wall_reference(self, p):
+        return p
+
+    def moment_gradient(self, grad_p, dim):
+        return np.zeros((0, dim))
+
+    def increment(self, solution, p, prescribed):
+        solution[prescribed] = -p[prescribed]
+        return solution
+
+    def applied(self, p, p_prime):
+        return p_prime
+
+
+PROJECTIONS = {"consistent": ConsistentProjection, "increment": IncrementProjection}
+
+
 class PPERows(NamedTuple):
     """Which owned rows the PPE solved for, and the prescribed values (per local particle)."""
     unknown: np.ndarray     # owned particles whose pressure is a PPE unknown
@@ -104,7 +160,7 @@ class SMACScheme:
         self.kernel = k = op.Kernel(self.dim, pc.spacing, pc.h)
         self.rho = case.fluid.density
         self.nu = case.fluid.viscosity if phys.viscosity else 0.0
-        self.consistent = phys.projection == "consistent"
+        self.projection = PROJECTIONS[phys.projection]()
         self.n0 = boundary.full_lattice_density(self.dim, self.dx, k.h, k.alpha)
         self.neighbours = NeighbourSearch(k.support)
         # how often each guard acted, in particle-steps (summary.json): solid-face
@@ -181,7 +237,8 @@ class SMACScheme:
         with self.phases("operators"):
             g = nb.geo
             return fused.predict(nb.x, parts.u, u_visc, parts.p, nb.kind, g.lmat, *nb.csr, g.pairs.gk, g.pairs.fk,
-                                 self.nu, self.rho, self.body_force(t), dt, self.consistent)
+                                 self.nu, self.rho, self.body_force(t), dt,
+                                 not self.projection.pressure_in_predictor)
 
     def _numbering(self, code):
         """Global PPE numbers of the owned rows: (unknown, own_num, first, count), the
@@ -212,14 +269,14 @@ class SMACScheme:
             self.decomp.update_ghosts(u_star, row)
         with self.phases("operators"):
             row = row.astype(np.int64)
-            p_ref = np.zeros_like(parts.p) if self.consistent else parts.p
+            p_ref = self.projection.wall_reference(parts.p)
             dirichlet = -p_ref
             tau = phys.density_relaxation_time
             g = nb.geo
             k = self.kernel
             system = fused.ppe_system(
                 nb.x, u_star, p_ref, nb.kind, row, own_num, self.fixed_diag, dirichlet, g.lmat, g.density, g.moment,
-                grad_p if self.consistent else np.zeros((0, self.dim)), *nb.csr, g.pairs.gk, g.pairs.fk, k.vol, rho,
+                self.projection.moment_gradient(grad_p, self.dim), *nb.csr, g.pairs.gk, g.pairs.fk, k.vol, rho,
                 dt, 1.0 / tau if tau > 0 else 0.0, phys.density_relaxation_band, self.n0, self.body_force(t + dt),
                 first, first + count)
         return PPERows(unknown, dirichlet), system
@@ -259,11 +316,9 @@ class SMACScheme:
             sol, its = self.ppe.solve(rhs, self._guess(parts, rows, dt))
         with self.phases("operators"):
             p_new = np.empty(parts.n_total)
-            own = p_new[:n]
+            own = np.empty(n)
             own[unknown if not self.full_layout else slice(None)] = sol
-            own[~unknown] = 0.0 if self.consistent else -parts.p[:n][~unknown]
-            if self.consistent:   # the solution is p_{n+1}: the increment on every row
-                own -= parts.p[:n]
+            p_new[:n] = self.projection.increment(own, parts.p[:n], ~unknown)
         with self.phases("halo"):
             self.decomp.update_ghosts(p_new)
         return p_new, its
@@ -272,7 +327,7 @@ class SMACScheme:
         """u_{n+1} = u* - (dt/rho) G p', or - (dt/rho) G p_{n+1} where u* left out G p_n
         (fused.correct), on the owned rows; walls at rest."""
         with self.phases("operators"):
-            p_applied = parts.p + p_prime if self.consistent else p_prime
+            p_applied = self.projection.applied(parts.p, p_prime)
             return fused.correct(nb.x, p_applied, nb.kind, nb.geo.lmat, *nb.csr, nb.geo.pairs.gk, self.rho, dt, u_star)
 
     def guards(self, nb, code, u_new, dt):
