@@ -77,7 +77,7 @@ def full_lattice_density(dim, dx, h, alpha):
 
 def interior_diagonal(dim, dx, h, alpha, eta2):
     """sum_j V^2 F_ij over a full lattice: the PPE diagonal of an interior particle."""
-    from .operators import brookshaw_factor
+    from .kernels import brookshaw_factor
 
     r = _lattice_distances(dim, dx, h)
     r = r[r > 0]

@@ -66,10 +66,20 @@ def w_dwdr(z, alpha, inv_h):
     return alpha * (0.25 * a2 * a - b2 * b), alpha * inv_h * (3.0 * b2 - 0.75 * a2)
 
 
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
+def brookshaw_factor(r, h, alpha, eta2):
+    """F_ij = -2 r dW/dr / (r^2 + eta^2) >= 0, the pair weight of the Laplacian.
+
+    Cleary & Monaghan (1999) / Brookshaw (1985) form, the seed's eq. (15) for constant
+    density:  lap f_i = sum_j V_j F_ij (f_j - f_i).  ``eta2`` (= 0.01 h^2) only guards r -> 0.
+    """
+    return -2.0 * r * dwdr(r, h, alpha) / (r * r + eta2)
+
+
 class Kernel:
     """The cubic spline (:mod:`sph_petsc.kernels`) at smoothing length h on particles of
     spacing dx: alpha_D, the particle volume V = dx^D, the Laplacian's guard
-    eta^2 = 0.01 h^2 (:func:`sph_petsc.operators.brookshaw_factor`), W(dx) (the anti-clustering factor of
+    eta^2 = 0.01 h^2 (:func:`brookshaw_factor`), W(dx) (the anti-clustering factor of
     :class:`sph_petsc.operators.Neighbourhood`'s ``grad_c``) and the support radius 2h."""
 
     def __init__(self, dim, dx, h):

@@ -21,7 +21,7 @@ from numba import njit, prange
 
 from .boundary import DIRICHLET, EXCLUDED, Row  # noqa: F401  (Row: re-exported)
 from .csr import sort_segment
-from .kernels import Kernel, dwdr, w, w_dwdr  # noqa: F401  (Kernel: re-exported)
+from .kernels import Kernel, brookshaw_factor, dwdr, w, w_dwdr  # noqa: F401  (Kernel, brookshaw_factor: re-exported)
 from .particles import FLUID, WALL, Kind  # noqa: F401  (Kind: re-exported)
 from .threads import chunk, kernel
 
@@ -34,16 +34,6 @@ def _dist2(x, i, j):
         t = x[i, d] - x[j, d]
         r2 += t * t
     return r2
-
-
-@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
-def brookshaw_factor(r, h, alpha, eta2):
-    """F_ij = -2 r dW/dr / (r^2 + eta^2) >= 0, the pair weight of the Laplacian.
-
-    Cleary & Monaghan (1999) / Brookshaw (1985) form, the seed's eq. (15) for constant
-    density:  lap f_i = sum_j V_j F_ij (f_j - f_i).  ``eta2`` (= 0.01 h^2) only guards r -> 0.
-    """
-    return -2.0 * r * dwdr(r, h, alpha) / (r * r + eta2)
 
 
 class Pairs(NamedTuple):

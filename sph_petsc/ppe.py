@@ -433,6 +433,13 @@ class PPESolver:
         pc = self.ksp.getPC()
         return f"{self.ksp.getType()}+{pc.getType()}" + (f"/{pc.getHYPREType()}" if pc.getType() == "hypre" else "")
 
+    def summary(self):
+        """The solver's counters for summary.json."""
+        return {"ppe_setups": self.setups,
+                # PPE unknowns per system: without reuse, dry walls and surface particles are not rows
+                "ppe_rows_mean": self.rows_assembled / max(self.systems, 1),
+                "ppe_retries": self.retries, "ppe_wasted_iterations": self.wasted_iterations}
+
     def destroy(self):
         if self.A is not None:
             self.A.destroy()

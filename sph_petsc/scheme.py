@@ -55,6 +55,7 @@ enters as the body force f = (A w^2 sin(wt), -g) (DESIGN.md), and walls are at r
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -410,45 +411,51 @@ class SMACScheme:
         comm.Barrier()
 
     def _warm(self, parts):
-        from contextlib import nullcontext
+        """One step of a scheme of this case on stubs (:class:`_NoSolve`, :class:`_NoHalo`,
+        no phase timing), on a copy of ``parts``."""
         from copy import deepcopy
 
+        SMACScheme(self.case, _NoHalo(), _NoSolve(), _no_phases).step(deepcopy(parts), 0.0, 1e-3)
+
+
+class _NoSolve:
+    """The PPE solver of the warm-up: a zero solution, and a new preconditioner every step."""
+
+    def assemble_blocks(self, *a):
+        pass
+
+    def solve(self, rhs, guess=None):
+        return np.zeros(len(rhs)), 0
+
+    def rebuild_due(self):
+        return True
+
+    def rebuild_next(self):
+        pass
+
+
+class _NoHalo:
+    """The decomposition of the warm-up: the rank's own communicator, no ghosts, no moves."""
+
+    n_migrations = n_rebalance = 0
+
+    def __init__(self):
         from mpi4py import MPI
 
-        own = MPI.COMM_SELF
+        self.comm = MPI.COMM_SELF
 
-        class _NoSolve:
-            def assemble_blocks(self, *a):
-                pass
+    def migrate(self, p):
+        return p
 
-            def solve(self, rhs, guess=None):
-                return np.zeros(len(rhs)), 0
+    def maybe_rebalance(self, p, tol):
+        return p
 
-            def rebuild_due(self):
-                return True
+    def exchange_halo(self, p):
+        pass
 
-            def rebuild_next(self):
-                pass
+    def update_ghosts(self, *fields):
+        pass
 
-        class _NoHalo:   # the copy has no ghosts and stays where it is
-            comm = own
-            n_migrations = n_rebalance = 0
 
-            def migrate(self, p):
-                return p
-
-            def maybe_rebalance(self, p, tol):
-                return p
-
-            def exchange_halo(self, p):
-                pass
-
-            def update_ghosts(self, *fields):
-                pass
-
-        saved = (self.ppe, self.phases, self.decomp, self.comm, dict(self.guard_counts))
-        try:
-            self.ppe, self.phases, self.decomp, self.comm = _NoSolve(), (lambda name: nullcontext()), _NoHalo(), own
-            self.step(deepcopy(parts), 0.0, 1e-3)
-        finally:
-            self.ppe, self.phases, self.decomp, self.comm, self.guard_counts = saved
+def _no_phases(name):
+    return nullcontext()

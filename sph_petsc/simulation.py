@@ -18,12 +18,14 @@ from .checkpoint import Checkpoint
 from .decomposition import MigrationError, SlabDecomposition
 from .kernels import SUPPORT
 from .particles import FLUID
-from .output import ElevationCSV, SnapshotWriter, TimeSeriesCSV, write_summary
+from .monitors import Checkpoints, Outputs, Progress
+from .output import write_summary
 from .particles import Particles
 from .ppe import PPESolver, SolverError
 from .probes import Gauges, WallElevation
 from .scheme import SMACScheme
-from .timestep import OutputClock, stable_dt
+from .runstate import RunState
+from .timestep import stable_dt
 from .timing import PHASES, Phases
 
 log = logging.getLogger("sph_petsc")
@@ -112,12 +114,11 @@ class Simulation:
             a, b = self.decomp.slab
             parts = self.decomp.maybe_rebalance(initial_particles(case, a, b), dx / 4, force=True)
             own = parts.kind[:parts.n_owned]
-            self.n_fluid = comm.allreduce(int((own == FLUID).sum()), op=MPI.SUM)
-            self.n_wall = comm.allreduce(int((own != FLUID).sum()), op=MPI.SUM)
-            self.n_spilled = 0
-            n_all = self.n_fluid + self.n_wall
+            self.rs = RunState(n_fluid=comm.allreduce(int((own == FLUID).sum()), op=MPI.SUM),
+                               n_wall=comm.allreduce(int((own != FLUID).sum()), op=MPI.SUM))
         else:
-            n_all = self.resume.state["n_fluid"] + self.resume.state["n_wall"]
+            self.rs = RunState.restore(self.resume)
+        n_all = self.rs.n_fluid + self.rs.n_wall
         s = case.solver   # the solver's defaults depend on the dimension and the size (ppe.boomeramg_defaults)
         self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.reuse(case.dim), case.dim, n_all)
         self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
@@ -142,7 +143,6 @@ class Simulation:
     def _restore(self, ck):
         """This rank's particles and every counter from a checkpoint (checkpoint.py)."""
         st = ck.state
-        self.n_fluid, self.n_wall, self.n_spilled = st["n_fluid"], st["n_wall"], st["n_spilled"]
         same = ck.ranks == self.size
         if same:   # the same rows in the same order, and the same slabs: bit for bit
             parts = Particles(*ck.particles(self.rank))
@@ -181,7 +181,7 @@ class Simulation:
                          float(spilled)])
         every = np.empty((self.size, 4))
         self.comm.Allgather(mine, every)
-        self.n_spilled += int(every[:, 3].sum())
+        self.rs.n_spilled += int(every[:, 3].sum())
         top = every[:, :3].max(axis=0)
         return top[0], bool(top[1]), int(top[2])
 
@@ -199,33 +199,20 @@ class Simulation:
             self.parts = self.parts.select(np.nonzero(~over)[0])
         return int(over.sum())
 
-    def _global_fluid(self):
-        return self.comm.allreduce(int((self.parts.kind[:self.parts.n_owned] == FLUID).sum()), op=MPI.SUM)
-
     def body_force_magnitude(self, t):
         return float(np.linalg.norm(self.scheme.body_force(t)))
 
-    def _save_checkpoint(self, rs, outputs):
+    def save_checkpoint(self, rs):
         """Write a checkpoint of the state at the end of step ``rs.step`` (collective)."""
-        elev, probes, snaps = outputs
         with self.phases("output"):
             comm = self.comm
-            state = {
-                "case": self.case.to_dict(), "petsc_args": self.petsc_args, "n_fluid": self.n_fluid, "n_wall": self.n_wall,
-                "n_spilled": self.n_spilled, "bounds": self.decomp.bounds.tolist(),
-                "rebalances": self.decomp.n_rebalance, "migrations": self.decomp.n_migrations,
-                "guard_counts": comm.allgather(dict(self.scheme.guard_counts)),
-                "phase_seconds": comm.allgather(dict(self.phases.seconds)),
-                "ppe": self.ppe.state(),
-                "clock": dict(rs.clock.count), "speed": rs.speed, "limit": rs.limit,
-                "snap_index": rs.snap_index, "snapshots": snaps.files if snaps else [],
-                # the CSVs' lengths after a flush: a resume cuts them back to these
-                "csv_bytes": {"elevation": elev.tell(), "probes": probes.tell() if probes else 0},
-                "max_speed": rs.max_speed, "max_elev": [float(v) for v in rs.max_elev],
-                "cfl_warned": rs.cfl_warned, "next_checkpoint": rs.next_checkpoint,
-                "wall_seconds": rs.wall_before + time.perf_counter() - rs.t_loop,
-                "segments": rs.segments,
-            }
+            state = {"case": self.case.to_dict(), "petsc_args": self.petsc_args, **rs.saved(),
+                     "bounds": self.decomp.bounds.tolist(),
+                     "rebalances": self.decomp.n_rebalance, "migrations": self.decomp.n_migrations,
+                     "guard_counts": comm.allgather(dict(self.scheme.guard_counts)),
+                     "phase_seconds": comm.allgather(dict(self.phases.seconds)), "ppe": self.ppe.state()}
+            for m in self.monitors:
+                state.update(m.state())
             path = checkpoint.write(comm, self.out_dir, rs.step, rs.t, self.parts,
                                     {"iterations": rs.iterations, "dt": rs.dts}, state)
             # the preconditioner is not in the file: rebuild it at the next step, as a resumed run will
@@ -234,32 +221,50 @@ class Simulation:
         return path
 
     def run(self):
-        case, comm = self.case, self.comm
-        tc, t_end = case.time, case.time.t_end
-        h = case.particles.h
-        nu = case.fluid.viscosity if case.physics.viscosity else 0.0
-        ck = self.resume
+        """Step to ``time.t_end`` (or a stop signal), calling the monitors after each step;
+        returns the summary (also written as summary.json)."""
+        rs, t_end = self.rs, self.case.time.t_end
+        summary = self._start(rs)
+        error, signum = None, 0
+        try:
+            for m in self.monitors:
+                m.start(self, rs)
+            while rs.t < t_end * (1 - 1e-12):
+                dt, t_next = self._next_step(rs)
+                self.parts, stats = self.scheme.step(self.parts, rs.t, dt)
+                rs.advance(dt, t_next, stats.iterations)
+                signum = self._after_step(rs, stats)
+                for m in self.monitors:
+                    m.step(self, rs, stats)
+                if signum:
+                    break
+            if rs.last_checkpoint_step != rs.step:   # the end, or the signal's step: continue from here
+                self.save_checkpoint(rs)
+        except COLLECTIVE_ERRORS as exc:
+            # raised on every rank together: the summary can still be written collectively.
+            # Any other exception propagates at once and the CLI aborts all ranks.
+            error = exc
+        for m in self.monitors:
+            m.close(self, rs)
+        return self._finish(rs, summary, error, signum)
+
+    def _start(self, rs):
+        """The monitors, the summary's head and the start line; the Numba warm-up."""
+        case, comm, ck = self.case, self.comm, self.resume
         st = ck.state if ck else None
-        clock = OutputClock({"snapshot": tc.output_interval if case.output.snapshots else 0.0,
-                             "elevation": case.output.elevation_interval,
-                             "probes": case.probes.interval if self.gauges else 0.0}, t_end)
-        snaps = SnapshotWriter(comm, self.out_dir, case, resume=(st["snapshots"], st["snap_index"]) if st else None) \
-            if "snapshot" in clock.intervals else None
-        offsets = st["csv_bytes"] if st else {}
-        elev = ElevationCSV(comm, self.out_dir, resume_at=offsets.get("elevation"))
-        probes = TimeSeriesCSV(comm, os.path.join(self.out_dir, "probes.csv"), self.gauges.columns,
-                               resume_at=offsets.get("probes")) if self.gauges else None
-        outputs = (elev, probes, snaps)
+        self.outputs = Outputs(self, st)
+        self.monitors = [self.outputs, Checkpoints(self, st, rs.t)] + ([] if self.quiet else [Progress(self)])
         from . import version
 
+        tc = case.time
         summary = {"case": case.name, "version": comm.bcast(version() if self.rank == 0 else None),
-                   "ranks": self.size, "threads": self.threads, "dim": case.dim, "n_fluid": self.n_fluid,
-                   "n_wall": self.n_wall, "dt": tc.dt, "t_end": t_end, "steps": 0, "status": "running",
+                   "ranks": self.size, "threads": self.threads, "dim": case.dim, "n_fluid": rs.n_fluid,
+                   "n_wall": rs.n_wall, "dt": tc.dt, "t_end": tc.t_end, "steps": 0, "status": "running",
                    "solver": self.ppe.describe()}
         steps_text = "adaptive steps (CFL %.2f)" % tc.cfl if tc.adaptive else \
-            "%d steps of %.3g s" % (int(round(t_end / tc.dt)), tc.dt)
+            "%d steps of %.3g s" % (int(round(tc.t_end / tc.dt)), tc.dt)
         log.info("%s: %d fluid + %d wall particles, %s on %d rank(s)%s, PPE %s",
-                 case.name, self.n_fluid, self.n_wall, steps_text, self.size,
+                 case.name, rs.n_fluid, rs.n_wall, steps_text, self.size,
                  " x %d threads" % self.threads if self.threads > 1 else "", summary["solver"])
         if ck:
             log.info("resumed from %s: step %d, t = %.6g s (written on %d rank(s))", ck.path, ck.step, ck.time,
@@ -270,142 +275,74 @@ class Simulation:
             log.info("lattice of %.4g m: %s", case.particles.spacing,
                      ", ".join(f"{k} {a:.6g} m holds {round(b / case.particles.spacing)} spacings = {b:.6g} m "
                                f"({100 * (b - a) / a:+.1f} %)" for k, (a, b) in mismatch.items()))
-
         self.scheme.warmup(self.parts)
-        ck_interval = case.output.checkpoint_interval
-        rs = _RunState(clock=clock, t_loop=time.perf_counter())
+        rs.t_loop = time.perf_counter()
         if st is None:
             rs.speed = comm.allreduce(float(np.sqrt((self.parts.u ** 2).sum(axis=1).max()))
                                       if self.parts.n_owned else 0.0, op=MPI.MAX)
-            rs.next_checkpoint = ck_interval
-        else:
-            clock.count.update(st["clock"])
-            rs.step, rs.t, rs.speed, rs.limit = ck.step, ck.time, st["speed"], st["limit"]
-            rs.snap_index, rs.max_speed, rs.cfl_warned = st["snap_index"], st["max_speed"], st["cfl_warned"]
-            rs.max_elev = np.array(st["max_elev"], dtype=float)
-            rs.iterations, rs.dts = list(ck.iterations), list(ck.dt)
-            rs.next_checkpoint = st["next_checkpoint"] if ck_interval == case_interval(st) else \
-                (math.floor(ck.time / ck_interval + 1e-9) + 1) * ck_interval if ck_interval > 0 else 0.0
-            rs.wall_before, rs.segments = st["wall_seconds"], st["segments"] + 1
-            rs.last_checkpoint_step = ck.step
-        next_progress = rs.t_loop + case.output.progress_interval
-        error = None
-        signum = 0
+        return summary
 
-        def write_outputs(names):
-            with self.phases("output"):
-                if "elevation" in names:
-                    e = self.elevation.measure(comm, self.parts)
-                    rs.max_elev = np.fmax(rs.max_elev, e)   # a dry gauge (nan) does not erase the maximum
-                    elev.add(rs.t, *e)
-                if probes and "probes" in names:
-                    probes.add(rs.t, *self.gauges.measure(comm, self.parts))
-                if snaps and "snapshot" in names:
-                    snaps.write(rs.snap_index, rs.step, rs.t, self.parts)
-                    rs.snap_index += 1
+    def _next_step(self, rs):
+        """(dt, the time after it): the case's dt, or the stable one fitted to the output
+        clock (timestep.stable_dt, OutputClock.fit)."""
+        case, tc = self.case, self.case.time
+        if not tc.adaptive:
+            return tc.dt, (rs.step + 1) * tc.dt
+        nu = case.fluid.viscosity if case.physics.viscosity else 0.0
+        dt_limit, rs.limit = stable_dt(tc.cfl, case.particles.h, rs.speed, self.body_force_magnitude(rs.t), nu)
+        dt, lands, t_next = self.outputs.clock.fit(rs.t, dt_limit)
+        return dt, (t_next if lands else rs.t + dt)
 
-        try:
-            if st is None:
-                write_outputs(("elevation", "probes", "snapshot"))
-            while rs.t < t_end * (1 - 1e-12):
-                t = rs.t
-                if tc.adaptive:
-                    dt_limit, rs.limit = stable_dt(tc.cfl, h, rs.speed, self.body_force_magnitude(t), nu)
-                    dt, lands, t_next = clock.fit(t, dt_limit)
-                else:
-                    dt = tc.dt
-                self.parts, stats = self.scheme.step(self.parts, t, dt)
-                rs.step += 1
-                step = rs.step
-                rs.t = t = (t_next if lands else t + dt) if tc.adaptive else step * tc.dt
-                rs.dts.append(dt)
-                rs.iterations.append(stats.iterations)
-                speed, escaped, signum = self._check(stats.max_speed)
-                rs.speed = speed
-                if not math.isfinite(speed) or escaped:
-                    if snaps:   # the state that failed, for inspection (collective: all ranks are here)
-                        snaps.write(rs.snap_index, step, t, self.parts)
-                    raise BlowUpError(f"{'a fluid particle left the tank' if escaped else 'non-finite velocity'} "
-                                      f"at step {step} (t = {t:.4f} s, max speed {speed:.3g} m/s)")
-                if speed > self.speed_limit:
-                    raise BlowUpError(f"max speed {speed:.3g} m/s exceeds {self.speed_limit:.3g} m/s "
-                                      f"(20 sqrt(g H)) at step {step} (t = {t:.4f} s): the run has blown up")
-                rs.max_speed = max(rs.max_speed, speed)
-                if not tc.adaptive and not rs.cfl_warned and speed > 0 and dt > tc.cfl * h / speed:
-                    log.warning("CFL: dt = %.3g s exceeds %.2f h/|u|max = %.3g s at t = %.3f s",
-                                dt, tc.cfl, tc.cfl * h / speed, t)
-                    rs.cfl_warned = True
-                names = clock.due(t, 1e-9 * dt)
-                if probes and case.probes.interval == 0:   # every step
-                    names.append("probes")
-                if names:
-                    write_outputs(names)
-                if ck_interval > 0 and t >= rs.next_checkpoint - 1e-9 * dt:
-                    rs.next_checkpoint = (math.floor(t / ck_interval + 1e-9) + 1) * ck_interval
-                    self._save_checkpoint(rs, outputs)
-                if signum:
-                    break
-                now = time.perf_counter()
-                if not self.quiet and now >= next_progress:
-                    done = t - (ck.time if ck else 0.0)
-                    rate = (now - rs.t_loop) / done
-                    log.info("t = %7.3f s  step %6d  dt %.3g s (%s)  PPE its %3d  %.2f ms/step  ETA %5.0f s",
-                             t, step, dt, rs.limit, stats.iterations,
-                             1e3 * (now - rs.t_loop) / (step - (ck.step if ck else 0)), rate * (t_end - t))
-                    next_progress = now + case.output.progress_interval
-            if rs.last_checkpoint_step != rs.step:   # the end, or the signal's step: continue from here
-                self._save_checkpoint(rs, outputs)
-        except COLLECTIVE_ERRORS as exc:
-            # raised on every rank together: the summary can still be written collectively.
-            # Any other exception propagates at once and the CLI aborts all ranks.
-            error = exc
-        step, t = rs.step, rs.t
-        wall = rs.wall_before + time.perf_counter() - rs.t_loop
-        elev.close()
-        if probes:
-            probes.close()
+    def _after_step(self, rs, stats):
+        """The step's checks (one collective, :meth:`_check`): a blow-up raises
+        :class:`BlowUpError`, a fixed dt beyond the CFL limit warns once; returns the stop
+        signal of any rank (0: none)."""
+        speed, escaped, signum = self._check(stats.max_speed)
+        rs.speed = speed
+        step, t, dt = rs.step, rs.t, rs.dts[-1]
+        if not math.isfinite(speed) or escaped:
+            if self.outputs.snaps:   # the state that failed, for inspection (collective: all ranks are here)
+                self.outputs.snapshot(self, rs)
+            raise BlowUpError(f"{'a fluid particle left the tank' if escaped else 'non-finite velocity'} "
+                              f"at step {step} (t = {t:.4f} s, max speed {speed:.3g} m/s)")
+        if speed > self.speed_limit:
+            raise BlowUpError(f"max speed {speed:.3g} m/s exceeds {self.speed_limit:.3g} m/s "
+                              f"(20 sqrt(g H)) at step {step} (t = {t:.4f} s): the run has blown up")
+        rs.max_speed = max(rs.max_speed, speed)
+        tc, h = self.case.time, self.case.particles.h
+        if not tc.adaptive and not rs.cfl_warned and speed > 0 and dt > tc.cfl * h / speed:
+            log.warning("CFL: dt = %.3g s exceeds %.2f h/|u|max = %.3g s at t = %.3f s",
+                        dt, tc.cfl, tc.cfl * h / speed, t)
+            rs.cfl_warned = True
+        return signum
+
+    def _finish(self, rs, summary, error, signum):
+        """The summary of the run so far (written collectively), the closing line."""
+        comm = self.comm
         phases = {k: comm.allreduce(v, op=MPI.MAX) for k, v in self.phases.seconds.items()}
         peak = comm.allreduce(peak_resident_bytes(), op=MPI.SUM)
         base = comm.allreduce(self.rss_start, op=MPI.SUM)
-        n_all = max(self.n_fluid + self.n_wall, 1)
-        its = np.array(rs.iterations) if rs.iterations else np.zeros(1)
-        dts = np.array(rs.dts) if rs.dts else np.zeros(1)
-        if error is not None:
-            status = f"failed: {error}"
-        elif signum:
-            status = "interrupted"
-        else:
-            status = "ok"
+        n_all = max(rs.n_fluid + rs.n_wall, 1)
+        own = self.parts.kind[:self.parts.n_owned]
+        status = f"failed: {error}" if error is not None else "interrupted" if signum else "ok"
         summary.update({
-            "steps": step, "t_final": t, "status": status,
-            "wall_seconds": wall, "total_seconds": time.perf_counter() - self.t_created,
-            "seconds_per_step": wall / max(step, 1),
-            "dt_min": float(dts.min()), "dt_mean": float(dts.mean()), "dt_max": float(dts.max()),
-            "ppe_iterations_mean": float(its.mean()), "ppe_iterations_max": int(its.max()),
-            "max_speed": rs.max_speed, "n_fluid_final": self._global_fluid(),
+            **rs.summary(), "status": status, "total_seconds": time.perf_counter() - self.t_created,
             # every fluid particle is accounted for: n_fluid = n_fluid_final + n_spilled
-            "n_spilled": self.n_spilled, "n_wall_final": self.comm.allreduce(
-                int((self.parts.kind[:self.parts.n_owned] != FLUID).sum()), op=MPI.SUM),
-            **{k: self.comm.allreduce(v, op=MPI.SUM) for k, v in self.scheme.guard_counts.items()},
-            # nan: the gauge was dry at every sample
-            **{f"max_wall_elevation_{side}": float(v) if np.isfinite(v) else float("nan")
-               for side, v in zip(("left", "right"), rs.max_elev)},
+            "n_fluid_final": comm.allreduce(int((own == FLUID).sum()), op=MPI.SUM),
+            "n_wall_final": comm.allreduce(int((own != FLUID).sum()), op=MPI.SUM),
+            **{k: comm.allreduce(v, op=MPI.SUM) for k, v in self.scheme.guard_counts.items()},
             "rebalances": self.decomp.n_rebalance,
             # the largest share of the particles one rank owned, at the start and at the end
             "max_rank_share": max(self.max_rank_owned, comm.allreduce(self.parts.n_owned, op=MPI.MAX)) / n_all,
             "migrations": self.decomp.n_migrations,
-            "ppe_setups": self.ppe.setups,
-            # PPE unknowns per system: without reuse, dry walls and surface particles are not rows
-            "ppe_rows_mean": self.ppe.rows_assembled / max(self.ppe.systems, 1),
-            "ppe_retries": self.ppe.retries,
-            "ppe_wasted_iterations": self.ppe.wasted_iterations,
+            **self.ppe.summary(),
             "phase_seconds": {k: phases[k] for k in PHASES},
             # summed over ranks; "per particle" counts the growth above the start-up footprint
             "peak_memory_bytes": peak, "startup_memory_bytes": base,
             "peak_memory_bytes_per_particle": (peak - base) / n_all,
-            # run segments (1 + resumes) and the newest checkpoint, to continue from
-            "segments": rs.segments, "checkpoint": checkpoint.latest(self.out_dir),
-            "config": case.to_dict(),
+            # the newest checkpoint, to continue from
+            "checkpoint": checkpoint.latest(self.out_dir),
+            "config": self.case.to_dict(),
         })
         if signum:
             summary["signal"] = signal.Signals(signum).name
@@ -416,30 +353,11 @@ class Simulation:
             raise error
         if signum:
             log.warning("interrupted by %s at step %d (t = %.6g s); checkpoint %s; continue with: %s",
-                        summary["signal"], step, t, summary["checkpoint"], summary["resume"])
+                        summary["signal"], rs.step, rs.t, summary["checkpoint"], summary["resume"])
         else:
             log.info("done: %d steps in %.1f s (%.2f ms/step), PPE its mean %.1f max %d, max rise L %.4f R %.4f m",
-                     step, wall, 1e3 * summary["seconds_per_step"], summary["ppe_iterations_mean"],
-                     summary["ppe_iterations_max"], summary["max_wall_elevation_left"],
-                     summary["max_wall_elevation_right"])
+                     rs.step, summary["wall_seconds"], 1e3 * summary["seconds_per_step"],
+                     summary["ppe_iterations_mean"], summary["ppe_iterations_max"],
+                     summary["max_wall_elevation_left"], summary["max_wall_elevation_right"])
         self.ppe.destroy()
         return summary
-
-
-def case_interval(state):
-    """The checkpoint interval of the case a checkpoint was written with."""
-    return state["case"]["output"]["checkpoint_interval"]
-
-
-class _RunState:
-    """The time loop's running values (saved in a checkpoint)."""
-
-    def __init__(self, clock, t_loop):
-        self.clock, self.t_loop = clock, t_loop
-        self.step, self.t, self.speed, self.limit = 0, 0.0, 0.0, "fixed"
-        self.snap_index, self.max_speed, self.cfl_warned = 0, 0.0, False
-        self.max_elev = np.full(2, -np.inf)
-        self.iterations, self.dts = [], []
-        self.next_checkpoint = 0.0
-        self.wall_before, self.segments = 0.0, 1
-        self.last_checkpoint_step = -1
