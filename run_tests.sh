@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Install whatever is missing, then run the test suite serially and again on 2 MPI ranks.
-#   ./run_tests.sh            (extra arguments go to pytest, e.g. -k hydrostatic)
+#   ./run_tests.sh            (extra arguments go to pytest, e.g. -k hydrostatic, or -m "not slow"
+#                              to leave out the physics validation runs; CI runs everything)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 source "$ROOT/tools/ensure_env.sh"

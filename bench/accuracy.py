@@ -38,6 +38,7 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
+from sph_petsc.particles import FLUID  # noqa: E402
 from sph_petsc.probes import surge_front  # noqa: E402
 # a copy of ../shared/data/dambreak2d_martin_moyce1952_front.csv (its header cites the source)
 DATA = os.path.join(ROOT, "bench", "data", "dambreak2d_martin_moyce1952_front.csv")
@@ -103,7 +104,7 @@ def snapshots(out):
 def err_hydrostatic(out, dx, smoke):
     d = snapshots(out)[-1]
     rho, g, h = 1000.0, 9.81, 0.3
-    fluid = d["kind"] == 0
+    fluid = d["kind"] == FLUID
     z, p = d["position"][fluid, -1], d["pressure"][fluid]
     inner = z < h - 1.5 * dx
     return {"pressure_rms": float(np.sqrt(np.mean((p[inner] - rho * g * (h - z[inner])) ** 2)) / (rho * g * h))}
@@ -128,7 +129,7 @@ def err_dam_break(out, dx, smoke):
     a, g = 0.1, 9.81
     ts, zs = [], []
     for d in snapshots(out):
-        fluid = d["kind"] == 0
+        fluid = d["kind"] == FLUID
         ts.append(d["time"] * math.sqrt(2 * g / a))
         zs.append(surge_front(d["position"][fluid], dx) / a)
     ts, zs = np.array(ts), np.array(zs)

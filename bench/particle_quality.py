@@ -28,6 +28,7 @@ from sph_petsc.config import case_from_dict  # noqa: E402
 from sph_petsc.kernels import normalisation, w  # noqa: E402
 from sph_petsc.neighbors import neighbour_lists  # noqa: E402
 from sph_petsc.output import read_snapshot  # noqa: E402
+from sph_petsc.particles import FLUID  # noqa: E402
 
 
 def velocity_deviation(x, u, h, alpha, vol):
@@ -63,7 +64,7 @@ def noise_map(d, h, alpha, vol, out_png, min_neighbours=14):
     than ``min_neighbours`` fluid neighbours) and of the rest (the bulk), and a scatter plot
     of the per-particle deviation.  Returns {region: (particles, RMS [m/s])}."""
     x, kind = d["position"], d["kind"]
-    fluid = kind == 0
+    fluid = kind == FLUID
     dev, nb = velocity_deviation(x[fluid], d["velocity"][fluid], h, alpha, vol)
     ip, ind = neighbour_lists(x, len(x), 2 * h, d["gid"])
     solid_nb = np.add.reduceat(np.r_[(kind[ind] != 0).astype(np.int64), 0], ip[:-1])[:len(x)]

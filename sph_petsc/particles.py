@@ -51,10 +51,6 @@ class Particles:
     def n_total(self):
         return len(self.p)
 
-    @property
-    def n_ghost(self):
-        return self.n_total - self.n_owned
-
     # -- packing for MPI: one float64 row per particle (pids < 2^53 are exact) --------
     def ncols(self):
         return 2 * self.dim + 4

@@ -36,6 +36,8 @@ import sys
 
 import numpy as np
 
+from .particles import FLUID
+
 
 def _mpl():
     import matplotlib
@@ -98,7 +100,7 @@ def _read(path):
 
 def _frame(ax, d, size, what, vmin, vmax, quiver_step=2):
     x, kind = d["position"], d["kind"]
-    fluid = kind == 0
+    fluid = kind == FLUID
     ax.scatter(x[~fluid, 0], x[~fluid, -1], s=1.5, c="0.55", marker="s", linewidths=0)
     if what == "pressure":
         sc = ax.scatter(x[fluid, 0], x[fluid, -1], s=2.5, c=d["pressure"][fluid], cmap="viridis",

@@ -11,7 +11,7 @@ from mpi4py import MPI
 from conftest import CASES, run_cli
 from sph_petsc.decomposition import SlabDecomposition
 from sph_petsc.output import read_snapshot
-from sph_petsc.particles import Particles
+from sph_petsc.particles import FLUID, WALL, Particles
 
 SUPPORT = 0.024
 
@@ -176,7 +176,7 @@ def test_rebalance_equalises_the_weighted_work(comm):
     parts = dec.maybe_rebalance(parts, 0.001, force=True)
     w = particle_work(parts)
     work = np.array(comm.allgather(w.sum()))
-    total_work = ((kind == 0).sum() + WALL_WORK * (kind == 1).sum())
+    total_work = ((kind == FLUID).sum() + WALL_WORK * (kind == WALL).sum())
     assert work.sum() == pytest.approx(total_work)
     assert work.max() / work.mean() - 1.0 < 0.02
     if comm.Get_size() > 1:   # by count the split would sit at x = 0.5; by work well left of it

@@ -24,13 +24,14 @@ import tempfile
 
 import numpy as np
 
+from ..particles import FLUID
 from .natural_period import crossings
 
 
 def hydrostatic_error(snapshot, depth, dx, rho, g):
     """(RMS of p - rho g (h - z) / rho g h below the surface layer, largest speed [m/s],
     mean pressure of the bottom layer [Pa]) of a 2D snapshot of still water."""
-    fluid = snapshot["kind"] == 0
+    fluid = snapshot["kind"] == FLUID
     z, p, u = snapshot["position"][fluid, -1], snapshot["pressure"][fluid], snapshot["velocity"][fluid]
     inner = z < depth - 1.5 * dx
     rms = float(np.sqrt(np.mean((p[inner] - rho * g * (depth - z[inner])) ** 2)) / (rho * g * depth))
