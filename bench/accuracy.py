@@ -1,6 +1,6 @@
 """Accuracy ladder: error against resolution and wall time, on 2 MPI ranks.
 
-    .venv/bin/python bench/accuracy.py [--ranks 2] [--out bench/results] [--only NAME ...] [--smoke]
+    .venv/bin/python -m bench accuracy [--ranks 2] [--out bench/results] [--only NAME ...] [--smoke]
 
 For each case with a reference, a ladder of 4 resolutions (``--smoke``: the 2 coarsest,
 short runs, for CI):
@@ -27,19 +27,17 @@ wall time (log-log) in ``OUT/accuracy.png``.
 """
 
 import argparse
-import json
 import math
 import os
-import subprocess
-import sys
 import tempfile
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-from sph_petsc.particles import FLUID  # noqa: E402
-from sph_petsc.probes import surge_front  # noqa: E402
+from bench.common import ROOT, write_results
+from sph_petsc.analysis import extract, front_record, hydrostatic_error, record_error, reference_points, snapshots, \
+    wall_elevation
+from sph_petsc.runner import run_case
+
 # a copy of ../shared/data/dambreak2d_martin_moyce1952_front.csv (its header cites the source)
 DATA = os.path.join(ROOT, "bench", "data", "dambreak2d_martin_moyce1952_front.csv")
 # the time shift for the experiment's gate removal that the data file's header quotes (the
@@ -52,71 +50,16 @@ FRONT_SPEED_T = (2.0, 3.0)
 ZETA_LAMINAR = -math.log(0.95) / 20 / (2 * math.pi)   # 5 % amplitude loss in 20 periods
 
 
-def mpi_env():
-    """The environment for mpirun from a benchmark: root allowed, oversubscription allowed
-    (more ranks than cores), one thread per rank."""
-    return dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-                OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1")
-
-
-def mpirun(ranks, *args):
-    """The command line that runs this interpreter with ``args`` on ``ranks`` MPI ranks."""
-    return ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, *args]
-
-
-def run_case(case, out, overrides, ranks, args=()):
-    """Run a case file (a name in cases/, or a path) on ``ranks`` ranks into ``out`` (with
-    the further CLI ``args``); return its summary.json, or a stand-in with
-    ``status: aborted: ...`` when it wrote none."""
-    cmd = mpirun(ranks, "-m", "sph_petsc", os.path.join(ROOT, "cases", case), "--out", out, "--quiet", *args)
-    for o in overrides:
-        cmd += ["--set", o]
-    proc = subprocess.run(cmd, env=mpi_env(), cwd=ROOT, capture_output=True, text=True)
-    path = os.path.join(out, "summary.json")
-    if not os.path.exists(path):   # the run aborted before writing its summary
-        last = [ln for ln in proc.stderr.splitlines() if ln.strip()][-1:] if proc.stderr else ["?"]
-        return {"status": f"aborted: {last[0][:120]}", "n_fluid": 0, "n_wall": 0, "steps": 0, "wall_seconds": 0.0,
-                "seconds_per_step": float("nan"), "ppe_iterations_mean": float("nan"),
-                "phase_seconds": {k: float("nan") for k in ("ppe_solve", "ppe_assembly")}}
-    with open(path) as fh:
-        summary = json.load(fh)
-    if proc.returncode != 0:
-        summary["stderr"] = proc.stderr.strip().splitlines()[-1:] if proc.stderr else []
-    return summary
-
-
-def write_results(out_dir, name, table, raw):
-    """Print the markdown table and write it to OUT/NAME.md, the raw numbers to OUT/NAME.json."""
-    print(table)
-    with open(os.path.join(out_dir, f"{name}.md"), "w") as fh:
-        fh.write(table + "\n")
-    with open(os.path.join(out_dir, f"{name}.json"), "w") as fh:
-        json.dump(raw, fh, indent=1)
-
-
-def snapshots(out):
-    from sph_petsc.output import read_snapshot
-
-    d = os.path.join(out, "snapshots")
-    return [read_snapshot(os.path.join(d, f)) for f in sorted(os.listdir(d)) if f.endswith(".h5")]
-
-
 def err_hydrostatic(out, dx, smoke):
-    d = snapshots(out)[-1]
-    rho, g, h = 1000.0, 9.81, 0.3
-    fluid = d["kind"] == FLUID
-    z, p = d["position"][fluid, -1], d["pressure"][fluid]
-    inner = z < h - 1.5 * dx
-    return {"pressure_rms": float(np.sqrt(np.mean((p[inner] - rho * g * (h - z[inner])) ** 2)) / (rho * g * h))}
+    rms = hydrostatic_error(snapshots(out)[-1], 0.3, dx, 1000.0, 9.81)[0]
+    return {"pressure_rms": rms}
 
 
 def err_standing_wave(out, dx, smoke):
-    from sph_petsc.tools.natural_period import extract
-
-    e = np.loadtxt(os.path.join(out, "wall_elevation.csv"), delimiter=",", skiprows=1)
+    t, left, right = wall_elevation(out)
     t1 = 1.1133
     try:
-        period, zeta, _ = extract(e[:, 0], e[:, 1] - e[:, 2])
+        period, zeta, _ = extract(t, left - right)
     except ValueError:
         return {"period": float("nan"), "damping_excess": float("nan")}
     return {"period": abs(period - t1) / t1, "damping_excess": zeta - ZETA_LAMINAR,
@@ -124,27 +67,17 @@ def err_standing_wave(out, dx, smoke):
 
 
 def err_dam_break(out, dx, smoke):
-    ref = np.loadtxt(DATA, delimiter=",", comments="#", skiprows=0, dtype=str)
-    ref = np.array([r for r in ref if r[0] != "T"], dtype=float)
-    a, g = 0.1, 9.81
-    ts, zs = [], []
-    for d in snapshots(out):
-        fluid = d["kind"] == FLUID
-        ts.append(d["time"] * math.sqrt(2 * g / a))
-        zs.append(surge_front(d["position"][fluid], dx) / a)
-    ts, zs = np.array(ts), np.array(zs)
-    m = ref[:, 0] <= ts[-1] + 1e-9
-    z_sim = np.interp(ref[m, 0], ts, zs)
-    # the experiment's gate delay, as the data file's header quotes it from the literature
-    ms = ref[:, 0] <= ts[-1] + GATE_SHIFT_T + 1e-9
-    z_shift = np.interp(ref[ms, 0] - GATE_SHIFT_T, ts, zs)
+    t_ref, z_ref = reference_points(DATA)
+    ts, zs = front_record(out, dx, a=0.1, g=9.81)
+
     def speed(t, z):
         k = (t >= FRONT_SPEED_T[0]) & (t <= FRONT_SPEED_T[1])
         return float(np.polyfit(t[k], z[k], 1)[0]) if k.sum() >= 2 else float("nan")
-    v_sim, v_exp = speed(ts, zs), speed(ref[:, 0], ref[:, 1])
-    return {"front_rms": float(np.sqrt(np.mean((z_sim - ref[m, 1]) ** 2))),
+    v_sim, v_exp = speed(ts, zs), speed(t_ref, z_ref)
+    return {"front_rms": record_error(t_ref, z_ref, ts, zs),
             "front_speed": v_sim, "front_speed_exp": v_exp, "front_speed_excess": v_sim / v_exp - 1.0,
-            "front_rms_gate_shift": float(np.sqrt(np.mean((z_shift - ref[ms, 1]) ** 2))), "T_max": float(ts[-1]),
+            # the experiment's gate delay, as the data file's header quotes it from the literature
+            "front_rms_gate_shift": record_error(t_ref, z_ref, ts, zs, delay=GATE_SHIFT_T), "T_max": float(ts[-1]),
             "front_T": ts.tolist(), "front_Z": zs.tolist()}
 
 

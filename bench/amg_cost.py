@@ -1,6 +1,6 @@
 """Cost of one BoomerAMG set-up and one V-cycle against the number of rows.
 
-    .venv/bin/python bench/amg_cost.py [--ranks 1 2] [--sizes 20 40 56 80 160] [--repeat 6]
+    .venv/bin/python -m bench amg_cost [--ranks 1 2] [--sizes 20 40 56 80 160] [--repeat 6]
 
 For 2D five-point Poisson matrices (m x m grid, a small shift so that the matrix is
 definite) with the solver's defaults (:class:`sph_petsc.ppe.PPESolver`: BoomerAMG with
@@ -11,16 +11,14 @@ proportional to the rows.  Prints a markdown table.
 """
 
 import argparse
-import os
 import subprocess
 import sys
 import time
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import mpi_env, mpirun  # noqa: E402
+from sph_petsc.runner import mpi_env, mpirun
+from bench.common import ROOT
 
 
 def laplacian_rows(m, lo, hi):
@@ -92,7 +90,7 @@ def main():
     print("|---|---|---|---|---|---|")
     sys.stdout.flush()
     for r in args.ranks:
-        subprocess.run(mpirun(r, os.path.abspath(__file__), "--worker", "--repeat", str(args.repeat),
+        subprocess.run(mpirun(r, "-m", "bench.amg_cost", "--worker", "--repeat", str(args.repeat),
                               "--sizes", *[str(m) for m in args.sizes]), env=mpi_env(), cwd=ROOT, check=True)
 
 

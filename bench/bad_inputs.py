@@ -1,6 +1,6 @@
 """Every class of bad input through the command line, as a new user would make them.
 
-    python bench/bad_inputs.py [--ranks 2] [--out bench/results/bad_inputs.md]
+    python -m bench bad_inputs [--ranks 2] [--out bench/results/bad_inputs.md]
 
 Each input runs ``mpirun -n RANKS python -m sph_petsc ...`` with a fresh ``--out`` and is
 judged on four things: exit code 2, exactly one ``sph-petsc:`` line on stderr, no Python
@@ -16,8 +16,8 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from bench.common import ROOT
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASE = os.path.join(ROOT, "cases", "hydrostatic.yaml")
 
 
@@ -125,7 +125,7 @@ def main(argv=None):
     shutil.rmtree(tmp, ignore_errors=True)
     text = "\n".join([
         "# Bad inputs through the command line", "",
-        f"Command: `python bench/bad_inputs.py --ranks {args.ranks}`. Each input: exit code 2, one "
+        f"Command: `python -m bench bad_inputs --ranks {args.ranks}`. Each input: exit code 2, one "
         "`sph-petsc:` line, no traceback, no output directory.", "",
         f"{len(inputs) - bad} of {len(inputs)} inputs pass every check.", "",
         "| input | exit | output dir left | verdict | the line |", "|---|---|---|---|---|"] + rows) + "\n"

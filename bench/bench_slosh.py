@@ -1,6 +1,6 @@
 """Benchmark: seconds per step and phase breakdown of cases/slosh.yaml on 1 and 2 ranks.
 
-    .venv/bin/python bench/bench_slosh.py [--steps 500] [--repeat 3] [--ranks 1 2]
+    .venv/bin/python -m bench bench_slosh [--steps 500] [--repeat 3] [--ranks 1 2]
 
 Each configuration runs ``--repeat`` times (interleaved, so that machine noise hits all of
 them alike); the table shows medians.  Timings exclude Numba warm-up (``wall_seconds`` in
@@ -12,15 +12,11 @@ import json
 import os
 import statistics
 import subprocess
-import sys
 import tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import mpi_env, mpirun  # noqa: E402
-from common import median_shares  # noqa: E402
-from sph_petsc.timing import PHASES  # noqa: E402
+from sph_petsc.runner import mpi_env, mpirun
+from bench.common import ROOT, median_shares
+from sph_petsc.timing import PHASES
 
 
 def run(ranks, steps, out, extra):

@@ -1,32 +1,20 @@
-"""What the benchmarks share: the median of repeated runs and the phase table of a run.
+"""What the benchmarks share: the repository root, the markdown table of a run's phases,
+and writing a result table.  Runs are started through :mod:`sph_petsc.runner` and
+measured with :mod:`sph_petsc.analysis` (median run, phase rows and shares)."""
 
-A run is read through its ``summary.json`` (:func:`accuracy.run_case` returns it); the
-phases are the PETSc log stages of :mod:`sph_petsc.timing` (max over ranks), shown in
-milliseconds per step, with the time of the loop outside the phases as "rest".
-"""
+import json
+import os
 
-import statistics
-
+from sph_petsc.analysis import median_run, median_shares, phase_row  # noqa: F401  (the benches' imports)
 from sph_petsc.timing import PHASES
 
-
-def median_run(summaries):
-    """The summary with the median wall time among those whose status is ok, or None."""
-    ok = sorted((s for s in summaries if s.get("status") == "ok"), key=lambda s: s["wall_seconds"])
-    return ok[len(ok) // 2] if ok else None
-
-
-def phase_row(summary):
-    """ms per step of each phase and of the rest of the time loop."""
-    steps = max(summary.get("steps", 0), 1)
-    ph = summary.get("phase_seconds", {})
-    row = {k: 1e3 * ph.get(k, 0.0) / steps for k in PHASES}
-    row["rest"] = 1e3 * summary["wall_seconds"] / steps - sum(row.values())
-    return row
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RESULTS = os.path.join(ROOT, "bench", "results")
 
 
 def phase_table(runs):
-    """Markdown table of the phases of ``runs``, a list of (label, summary)."""
+    """Markdown table of the phases of ``runs``, a list of (label, summary), in ms per step
+    (max over ranks), with the time of the loop outside the phases as "rest"."""
     head = "| run | steps | ms/step | " + " | ".join(PHASES) + " | rest |"
     lines = ["Phases in ms per step (max over ranks):", "", head, "|" + "---|" * (len(PHASES) + 4)]
     for label, s in runs:
@@ -39,6 +27,10 @@ def phase_table(runs):
     return "\n".join(lines)
 
 
-def median_shares(summaries, phases=PHASES):
-    """The median over ``summaries`` of each phase's share of the time loop, in per cent."""
-    return {p: statistics.median(100 * s["phase_seconds"][p] / s["wall_seconds"] for s in summaries) for p in phases}
+def write_results(out_dir, name, table, raw):
+    """Print the markdown table and write it to OUT/NAME.md, the raw numbers to OUT/NAME.json."""
+    print(table)
+    with open(os.path.join(out_dir, f"{name}.md"), "w") as fh:
+        fh.write(table + "\n")
+    with open(os.path.join(out_dir, f"{name}.json"), "w") as fh:
+        json.dump(raw, fh, indent=1)

@@ -1,7 +1,7 @@
 """The step's cost per phase against a bound measured on this machine for the same data.
 
-    .venv/bin/python bench/cost_model.py [--case slosh] [--ranks 2] [--t0 1.0] [--steps 500]
-    .venv/bin/python bench/cost_model.py --case dam_break_3d --t0 0.3 --steps 20
+    .venv/bin/python -m bench cost_model [--case slosh] [--ranks 2] [--t0 1.0] [--steps 500]
+    .venv/bin/python -m bench cost_model --case dam_break_3d --t0 0.3 --steps 20
 
 A worker runs the case on ``--ranks`` MPI ranks with its own settings (no snapshots) to
 ``--t0`` seconds, then times ``--steps`` further steps by phase (the PETSc log stages of
@@ -33,13 +33,11 @@ import argparse
 import json
 import os
 import subprocess
-import sys
 import tempfile
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import mpi_env, mpirun  # noqa: E402
+from sph_petsc.runner import mpi_env, mpirun
+from bench.common import ROOT
 
 PASSES = 5
 EXCHANGES = 5
@@ -255,7 +253,7 @@ def main():
     if args.worker:
         return worker(args.case, args.t0, args.steps, args.worker)
     with tempfile.TemporaryDirectory() as tmp:
-        subprocess.run(mpirun(args.ranks, os.path.abspath(__file__), "--case", args.case, "--t0", str(args.t0),
+        subprocess.run(mpirun(args.ranks, "-m", "bench.cost_model", "--case", args.case, "--t0", str(args.t0),
                               "--steps", str(args.steps), "--worker", tmp), env=mpi_env(), cwd=ROOT, check=True)
         with open(os.path.join(tmp, "cost.json")) as fh:
             res = json.load(fh)

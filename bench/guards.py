@@ -1,6 +1,6 @@
 """Each guard of the scheme switched off in turn, and its Δt-consistency, on the impact cases.
 
-    .venv/bin/python bench/guards.py [--ranks 2] [--only NAME ...] [--out bench/results]
+    .venv/bin/python -m bench guards [--ranks 2] [--only NAME ...] [--out bench/results]
 
 The guards (``sph_petsc.operators.fluid_contact``, ``operators.wall_contact`` (which also
 limits the shift), ``boundary.keep_out_of_solids``) act where the PPE cannot: between
@@ -22,13 +22,13 @@ OUT/guards.md and .json.
 
 import argparse
 import os
-import sys
 import tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-sys.path.insert(0, ROOT)
-from accuracy import err_dam_break, run_case, write_results  # noqa: E402
+from sph_petsc.runner import run_case
+
+from bench.common import ROOT, write_results
+
+from bench.accuracy import err_dam_break
 
 CASES = {
     "dam_break_2d": dict(file="dam_break_2d.yaml", overrides=["time.output_interval=0.005", "time.t_end=0.22"],

@@ -1,6 +1,6 @@
 """The seed's 20 s sloshing case, whole, at its fixed step and with ``time.dt: auto``.
 
-    .venv/bin/python bench/headline.py [--ranks 2] [--repeat 1] [--out bench/results]
+    .venv/bin/python -m bench headline [--ranks 2] [--repeat 1] [--out bench/results]
 
 ``cases/slosh.yaml`` (3162 particles, 20 s) run through the CLI, one run at a time, without
 snapshots: at the seed's Δt = 1e-3 s and with the adaptive step.  For each: the wall time of
@@ -11,15 +11,14 @@ median of N runs of each, interleaved.  Writes OUT/headline.md and .json.
 
 import argparse
 import os
-import sys
 import tempfile
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import run_case, write_results  # noqa: E402
-from common import median_run, phase_table  # noqa: E402
+from sph_petsc.runner import run_case
+
+from bench.common import ROOT, write_results
+from bench.common import median_run, phase_table
 
 STEPS = ("1e-3", "auto")
 

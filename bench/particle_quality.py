@@ -1,6 +1,6 @@
 """Particle-distribution quality of a run over time: interior kernel sum, pressure and velocity noise.
 
-    .venv/bin/python bench/particle_quality.py RUN_DIR [--times 1 3 5 7 10 20] [--map T [--map-out PNG]]
+    .venv/bin/python -m bench particle_quality RUN_DIR [--times 1 3 5 7 10 20] [--map T [--map-out PNG]]
 
 For the snapshot nearest each time: the mean and minimum kernel sum n_i / n_0 of the
 interior fluid (3 cm < z < 20 cm, away from the surface; n_0 of a full lattice; a mean below
@@ -17,45 +17,17 @@ into those next to a solid, the free-surface layer and the bulk, and plots it.
 import argparse
 import glob
 import os
-import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from sph_petsc import operators as op  # noqa: E402
-from sph_petsc.boundary import full_lattice_density  # noqa: E402
-from sph_petsc.config import case_from_dict  # noqa: E402
-from sph_petsc.kernels import normalisation, w  # noqa: E402
-from sph_petsc.neighbors import neighbour_lists  # noqa: E402
-from sph_petsc.output import read_snapshot  # noqa: E402
-from sph_petsc.particles import FLUID  # noqa: E402
-
-
-def velocity_deviation(x, u, h, alpha, vol):
-    """Per fluid particle: |u_i - Shepard mean of u over i's fluid support|, and the number
-    of fluid neighbours (``x``, ``u``: fluid particles only, so the walls' zero velocity does
-    not enter)."""
-    n = len(x)
-    ip, ind = neighbour_lists(x, n, 2 * h, np.arange(n))
-    dim = x.shape[1]
-    kernel = op.Kernel(dim, vol ** (1.0 / dim), h)
-    wk = op.Neighbourhood(x, np.zeros(n, dtype=np.int8), n, ip, ind, kernel).geo.pairs.wk
-    row = np.repeat(np.arange(n), np.diff(ip))
-    w0 = w(0.0, h, alpha)
-    den = w0 + np.bincount(row, weights=wk, minlength=n)
-    mean = np.stack([(w0 * u[:, d] + np.bincount(row, weights=wk * u[ind, d], minlength=n)) / den
-                     for d in range(x.shape[1])], axis=1)
-    return np.sqrt(((u - mean) ** 2).sum(axis=1)), np.diff(ip)
-
-
-def velocity_noise(x, u, inner, h, alpha, vol, min_neighbours=14):
-    """RMS of :func:`velocity_deviation` over the ``inner`` particles with at least
-    ``min_neighbours`` fluid neighbours."""
-    dev, nb = velocity_deviation(x, u, h, alpha, vol)
-    sel = inner & (nb >= min_neighbours)
-    if not sel.any():
-        return float("nan")
-    return float(np.sqrt((dev[sel] ** 2).mean()))
+from sph_petsc import operators as op
+from sph_petsc.analysis import hydrostatic_rms, velocity_deviation, velocity_noise
+from sph_petsc.boundary import full_lattice_density
+from sph_petsc.config import case_from_dict
+from sph_petsc.kernels import normalisation
+from sph_petsc.neighbors import neighbour_lists
+from sph_petsc.output import read_snapshot
+from sph_petsc.particles import FLUID
 
 
 def noise_map(d, h, alpha, vol, out_png, min_neighbours=14):
@@ -126,10 +98,10 @@ def main():
         n = len(x)
         ip, ind = neighbour_lists(x, n, 2 * h, d["gid"])
         dens = op.Neighbourhood(x, d["kind"], n, ip, ind, op.Kernel(dim, dx, h)).geo.density
-        fluid = d["kind"] == 0
+        fluid = d["kind"] == FLUID
         inner = fluid & (x[:, -1] > 0.03) & (x[:, -1] < 0.2)
         z, p = x[fluid, -1], d["pressure"][fluid]
-        rms = np.sqrt(np.mean((p - rho * g * np.maximum(depth - z, 0.0)) ** 2))
+        rms = hydrostatic_rms(z, p, depth, rho, g)
         noise = velocity_noise(x[fluid], d["velocity"][fluid], inner[fluid], h, alpha, dx ** dim)
         print(f"| {times[k]:.2f} | {(dens[inner] / n0).mean():.3f} | {(dens[inner] / n0).min():.3f} | "
               f"{np.percentile(z, 99.5):.3f} | {rms:.0f} | {noise:.4f} |")

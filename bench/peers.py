@@ -1,6 +1,6 @@
 """Speed against a peer code on the same dam breaks, measured in one run.
 
-    .venv/bin/python bench/peers.py [--scenes 2d 3d] [--t3d 0.6] [--dx2d 0.005] [--out bench/results]
+    .venv/bin/python -m bench peers [--scenes 2d 3d] [--t3d 0.6] [--dx2d 0.005] [--out bench/results]
 
 The peer is SPlisHSPlasH's DFSPH (Bender & Koschier 2015, divergence-free SPH, adaptive
 CFL step; ``pip install pysplishsplash==2.19.0``, a single-precision build, 2 OpenMP
@@ -37,13 +37,16 @@ import tempfile
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import DATA, run_case, write_results  # noqa: E402
-from common import phase_table  # noqa: E402
-from sph_petsc.config import load_case  # noqa: E402
-from sph_petsc.probes import surge_front  # noqa: E402
+from sph_petsc.runner import run_case
+
+from bench.common import ROOT, write_results
+
+from bench.accuracy import DATA
+from bench.common import phase_table
+from sph_petsc.analysis import record_error, reference_points
+from sph_petsc.particles import FLUID
+from sph_petsc.config import load_case
+from sph_petsc.probes import surge_front
 
 PEER = "pysplishsplash==2.19.0"
 VENV = os.environ.get("SPH_PEERS_VENV", os.path.expanduser("~/.cache/sph_petsc/peers-venv"))
@@ -196,18 +199,15 @@ def run_ours(case_file, overrides, ranks, tmp, dx):
     for f in sorted(glob.glob(os.path.join(out, "snapshots", "snap_*.h5"))):
         d = read_snapshot(f)
         ts.append(float(d["time"]))
-        fronts.append(surge_front(d["position"][d["kind"] == 0], dx))
+        fronts.append(surge_front(d["position"][d["kind"] == FLUID], dx))
     return {"status": s["status"], "wall_seconds": s["wall_seconds"], "t_final": s["t_final"], "steps": s["steps"],
             "n_fluid": s["n_fluid"], "dt_mean": s.get("dt_mean"), "front_t": ts, "fronts": fronts,
             "phase_seconds": s.get("phase_seconds", {}), "version": s.get("version")}
 
 
 def front_error(ts, fronts, a=0.1, g=9.81):
-    ref = np.array([r for r in np.loadtxt(DATA, delimiter=",", comments="#", dtype=str) if r[0] != "T"], dtype=float)
-    T = np.array(ts) * math.sqrt(2 * g / a)
-    Z = np.array(fronts) / a
-    m = ref[:, 0] <= T[-1] + 1e-9
-    return float(np.sqrt(np.mean((np.interp(ref[m, 0], T, Z) - ref[m, 1]) ** 2)))
+    """RMS of Z - Z_exp against Martin & Moyce's points (a front record in seconds and metres)."""
+    return record_error(*reference_points(DATA), np.array(ts) * math.sqrt(2 * g / a), np.array(fronts) / a)
 
 
 def main():

@@ -1,7 +1,7 @@
 """Replay recorded PPE systems of a case through several solver configurations.
 
-    .venv/bin/python bench/ppe_replay.py [--ranks 2] [--at 2 12] [--systems 30] [--repeat 5] [--out bench/results]
-    .venv/bin/python bench/ppe_replay.py --case dam_break_3d --dt 0.0025 --reuse 0 --configs 3d \
+    .venv/bin/python -m bench ppe_replay [--ranks 2] [--at 2 12] [--systems 30] [--repeat 5] [--out bench/results]
+    .venv/bin/python -m bench ppe_replay --case dam_break_3d --dt 0.0025 --reuse 0 --configs 3d \
         --at 0.5 1.5 --systems 20 --repeat 3 --name ppe_replay_3d
 
 ``--configs 3d`` measures the BoomerAMG settings that hypre recommends for 3D problems
@@ -11,7 +11,7 @@ systems of the 3D dam break (recorded with a fixed step ``--dt``, the case's own
 ``--reuse`` is the preconditioner reuse of the replay).  ``--configs reuse`` compares
 rebuilding with reusing, on systems recorded with one row per particle:
 
-    .venv/bin/python bench/ppe_replay.py --case dam_break_3d --dt 0.0025 --configs reuse \
+    .venv/bin/python -m bench ppe_replay --case dam_break_3d --dt 0.0025 --configs reuse \
         --record-set solver.pc_reuse=10 --at 0.5 1.5 --systems 20 --repeat 3 --name ppe_replay_3d_reuse
 
 The 400 calm steps of ``bench/solvers.py`` say little about the violent phase of the
@@ -38,9 +38,9 @@ import time
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import mpi_env, mpirun, write_results  # noqa: E402
+from sph_petsc.runner import mpi_env, mpirun
+
+from bench.common import ROOT, write_results
 
 H = "pc_hypre_boomeramg_"
 PMIS = {H + "coarsen_type": "PMIS", H + "interp_type": "ext+i", H + "P_max": 4}
@@ -220,7 +220,7 @@ def main():
         return worker(args)
     os.makedirs(args.out, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = mpirun(args.ranks, os.path.abspath(__file__), "--worker", "--tmp", tmp, "--systems", str(args.systems),
+        cmd = mpirun(args.ranks, "-m", "bench.ppe_replay", "--worker", "--tmp", tmp, "--systems", str(args.systems),
                      "--repeat", str(args.repeat), "--case", args.case, "--reuse", str(args.reuse),
                      "--configs", args.configs, *(["--dt", str(args.dt)] if args.dt else []),
                      *[a for r in args.record_set for a in ("--record-set", r)],

@@ -1,6 +1,6 @@
 """Phase profile, parallel speed-up and peak memory: a small and a large case on 1 and 2 ranks.
 
-    .venv/bin/python bench/profile.py [--repeat 3] [--small-steps 300] [--large-steps 10]
+    .venv/bin/python -m bench profile [--repeat 3] [--small-steps 300] [--large-steps 10]
                                       [--out bench/results] [--smoke]
 
 Cases: ``cases/slosh.yaml`` (3162 particles) for ``--small-steps`` steps, and the 2D
@@ -21,11 +21,11 @@ import statistics
 import sys
 import tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import run_case, write_results  # noqa: E402
-from common import median_shares  # noqa: E402
-from sph_petsc.timing import PHASES  # noqa: E402
+from sph_petsc.runner import run_case
+
+from bench.common import ROOT, write_results
+from bench.common import median_shares
+from sph_petsc.timing import PHASES
 
 
 def cases(small_steps, large_steps):

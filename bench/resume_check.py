@@ -1,6 +1,6 @@
 """A run stopped by SIGTERM and resumed against the same run straight through.
 
-    python bench/resume_check.py [--case cases/dam_break_3d.yaml] [--ranks 2]
+    python -m bench resume_check [--case cases/dam_break_3d.yaml] [--ranks 2]
                                  [--kill-after 600] [--out DIR] [--set key=value ...]
 
 1. ``run_mpi.sh -n RANKS CASE --out DIR/straight``: the whole run;
@@ -25,8 +25,8 @@ import signal
 import subprocess
 import sys
 import time
+from bench.common import ROOT
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def run(cmd, log, kill_after=None):
@@ -72,7 +72,7 @@ def main(argv=None):
     lines = [
         f"# Stopped by SIGTERM and resumed, against straight through",
         "",
-        f"Command: `python bench/resume_check.py --case {args.case} --ranks {args.ranks} "
+        f"Command: `python -m bench resume_check --case {args.case} --ranks {args.ranks} "
         f"--kill-after {args.kill_after:g}" + "".join(f" --set {kv}" for kv in args.overrides) + "`",
         "",
         "| run | exit code | wall [s] | steps | t_final [s] | status |",

@@ -1,6 +1,6 @@
 """The 3D dam break at scale: 1 -> 2 rank speed-up, memory per particle, a million particles.
 
-    .venv/bin/python bench/scale_3d.py [--repeat 3] [--steps-time 0.03] [--million 0.009]
+    .venv/bin/python -m bench scale_3d [--repeat 3] [--steps-time 0.03] [--million 0.009]
                                        [--out bench/results] [--skip-million]
 
 All runs are ``cases/dam_break_3d.yaml`` (SPHERIC Test 2) at a finer spacing, from t = 0
@@ -29,11 +29,10 @@ import sys
 import tempfile
 import xml.etree.ElementTree as ET
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import run_case, write_results  # noqa: E402
-from common import median_run, median_shares, phase_table  # noqa: E402
+from sph_petsc.runner import run_case
+
+from bench.common import ROOT, write_results
+from bench.common import median_run, median_shares, phase_table
 
 CASE = "dam_break_3d.yaml"
 

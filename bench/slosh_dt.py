@@ -1,6 +1,6 @@
 """The seed's slosh at its fixed step against ``time.dt: auto``, as ensembles.
 
-    .venv/bin/python bench/slosh_dt.py [--ranks 1] [--jobs 1] [--t-end 20] [--out bench/results]
+    .venv/bin/python -m bench slosh_dt [--ranks 1] [--jobs 1] [--t-end 20] [--out bench/results]
 
 ``cases/slosh.yaml`` (the seed's tank, 3162 particles, 20 s) with ``time.dt`` = 1e-3 s (the
 seed's) and ``auto`` (``sph_petsc.timestep.stable_dt``), each as an ensemble of three members
@@ -16,17 +16,16 @@ each other but not with runs made alone.  Writes OUT/slosh_dt.md and .json.
 
 import argparse
 import os
-import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-sys.path.insert(0, ROOT)
-from accuracy import run_case, write_results  # noqa: E402
-from sph_petsc.plot import load_run  # noqa: E402
+from sph_petsc.runner import run_case
+
+from bench.common import ROOT, write_results
+from sph_petsc.analysis import ensemble
+from sph_petsc.plot import load_run
 
 STEPS = ("1e-3", "auto")
 RTOLS = ("1e-7", "1e-8", "1e-9")
@@ -82,8 +81,9 @@ def main():
     summary = {}
     for dt in STEPS:
         ok = [r for r in res if r["dt"] == dt and r["status"] == "ok"]
-        summary[dt] = {k: (float(np.mean([r[k] for r in ok])), float(np.ptp([r[k] for r in ok]))) if ok
-                       else (float("nan"), float("nan")) for k in keys}
+        stats = {k: ensemble([r[k] for r in ok]) for k in keys} if ok else {}
+        summary[dt] = {k: (stats[k]["mean"], stats[k]["spread"]) if ok else (float("nan"), float("nan"))
+                       for k in keys}
         lines.append(f"| {dt} ({len(ok)} ok) | " + " | ".join(
             f"{m:.4g} ± {sp / 2:.2g}" for m, sp in summary[dt].values()) + " |")
     lines += ["", "(mean ± half the spread; the spread is max - min over the members.)"]

@@ -1,6 +1,6 @@
 """The seed's sloshing study (Asai, Sugi & Sonoda, section 3) as ensembles.
 
-    .venv/bin/python bench/sloshing_study.py [--jobs 2] [--runs runs/study] [--out bench/results]
+    .venv/bin/python -m bench sloshing_study [--jobs 2] [--runs runs/study] [--out bench/results]
                                              [--figures docs/figures/study] [--analyse-only]
 
 Five configurations of the seed's tank (80 cm, 30 cm of water, A = 0.33 cm, 1 cm, Δt = 1e-3 s,
@@ -36,16 +36,15 @@ import argparse
 import json
 import os
 import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-sys.path.insert(0, ROOT)
-from accuracy import mpi_env, mpirun, run_case, write_results  # noqa: E402
-from sph_petsc.output import read_series  # noqa: E402
+from sph_petsc.runner import mpi_env, mpirun, run_case
+
+from bench.common import ROOT, write_results
+from sph_petsc.analysis import ensemble
+from sph_petsc.output import read_series
 
 SEED_PERIOD = 1.1363
 GEOMETRIES = {"none": "slosh.yaml", "l_seed": "slosh_l_baffle.yaml", "l_lid": "slosh_l_lid.yaml",
@@ -230,13 +229,12 @@ def main():
             results[c].append(row)
         ok = [m for m in results[c] if m["status"] == "ok"]
         if ok:
-            stats[c] = {k: {"mean": float(np.mean([m[k] for m in ok])), "min": float(np.min([m[k] for m in ok])),
-                            "max": float(np.max([m[k] for m in ok])), "n": len(ok)}
+            stats[c] = {k: ensemble([m[k] for m in ok])
                         for k in ("rise_left", "rise_right", "rise_both", "over_arm_fraction", "rise_x020")
                         if all(m[k] is not None for m in ok)}
 
     version = sorted({m.get("version") or "?" for ms in results.values() for m in ms})
-    lines = [f"Version {', '.join(version)}. `python bench/sloshing_study.py --jobs {args.jobs}`: one rank a run, "
+    lines = [f"Version {', '.join(version)}. `python -m bench sloshing_study --jobs {args.jobs}`: one rank a run, "
              f"{args.jobs} at once; members differ in solver.rtol ({', '.join(RTOLS)}); rises above still water at "
              "the wall gauges in 10-20 s.", "",
              "Natural periods (free decay, 4 linear periods, damped-sinusoid fit of left - right wall elevation):", "",

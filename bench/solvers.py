@@ -1,6 +1,6 @@
 """PPE solver study: preconditioners, preconditioner reuse and initial guesses, on 2 ranks.
 
-    .venv/bin/python bench/solvers.py [--ranks 2] [--steps 400] [--big-steps 15] [--out bench/results] [--smoke]
+    .venv/bin/python -m bench solvers [--ranks 2] [--steps 400] [--big-steps 15] [--out bench/results] [--smoke]
 
 Runs ``cases/slosh.yaml`` (3162 particles) for ``--steps`` steps and a 2D standing wave at
 dx = 1.25 mm (153 600 fluid particles, > 100 000 in all) for ``--big-steps`` steps with each
@@ -18,15 +18,13 @@ reuse are compared in docs/performance.md.
 
 import argparse
 import os
-import sys
 import tempfile
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import run_case, write_results  # noqa: E402
+from sph_petsc.runner import run_case
+
+from bench.common import ROOT, write_results
 
 # explicit settings (each replaces the case's solver.petsc_options; the slosh case's own is PMIS)
 PETSC_AMG = ["solver.petsc_options={}"]

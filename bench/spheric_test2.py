@@ -1,6 +1,6 @@
 """SPHERIC Test 2 (Kleefsman et al. 2005): runs of cases/dam_break_3d.yaml against the experiment.
 
-    .venv/bin/python bench/spheric_test2.py RUN_DIR [RUN_DIR ...] \
+    .venv/bin/python -m bench spheric_test2 RUN_DIR [RUN_DIR ...] \
         [--md bench/results/spheric_test2.md] [--fig docs/figures/spheric_test2_probes.png]
 
 Each RUN_DIR is a finished (or interrupted) run of the case, at any spacing; several runs
@@ -27,13 +27,11 @@ the door's finite opening makes, and nothing is fitted to the curves.
 import argparse
 import json
 import os
-import sys
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-from sph_petsc.plot import load_run  # noqa: E402
+from sph_petsc.plot import load_run
+from bench.common import ROOT
 
 EXP = os.path.join(ROOT, "bench", "data", "spheric_test2_kleefsman2005_exp.csv")
 DEPTH = 0.55          # the benchmark's initial water height [m]: the RMS reference
@@ -171,7 +169,7 @@ def main():
     print(text)
     with open(args.md, "w") as fh:
         fh.write("# SPHERIC Test 2 against the experiment\n\n"
-                 f"    .venv/bin/python bench/spheric_test2.py {' '.join(args.runs)}\n\n"
+                 f"    .venv/bin/python -m bench spheric_test2 {' '.join(args.runs)}\n\n"
                  "Goals (issue 12): H RMS <= 10 % of 0.55 m to 2 s; P1 peak within +-25 %.\n\n" + text)
     with open(os.path.splitext(args.md)[0] + ".json", "w") as fh:
         json.dump(rows, fh, indent=1)

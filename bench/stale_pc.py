@@ -1,6 +1,6 @@
 """Preconditioner reuse against rebuilding every step, on the 3D dam break, in one run.
 
-    .venv/bin/python bench/stale_pc.py [--t-end 0.6] [--ranks 2] [--out bench/results]
+    .venv/bin/python -m bench stale_pc [--t-end 0.6] [--ranks 2] [--out bench/results]
 
 ``cases/dam_break_3d.yaml`` (SPHERIC Test 2 at 4 cm, dt: auto) run twice, one after the
 other: with the default reuse (``solver.pc_reuse=10``, a stale preconditioner gives up at
@@ -13,13 +13,12 @@ and writes ``OUT/stale_pc.md`` and ``OUT/stale_pc.json``.
 
 import argparse
 import os
-import sys
 import tempfile
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from accuracy import run_case, write_results  # noqa: E402
+from sph_petsc.runner import run_case
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from bench.common import ROOT, write_results
+
 
 
 def main():

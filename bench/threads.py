@@ -1,6 +1,6 @@
 """Ranks against threads: the same case as R ranks x T Numba threads, for R x T = cores.
 
-    .venv/bin/python bench/threads.py [--case slosh.yaml] [--t-end 2] [--repeat 3] [--set k=v ...]
+    .venv/bin/python -m bench threads [--case slosh.yaml] [--t-end 2] [--repeat 3] [--set k=v ...]
 
 Each layout runs the case through the CLI (``--threads T`` on ``R`` ranks), one run at a
 time, interleaved over the repeats; the table gives the median time loop (``wall_seconds``)
@@ -10,13 +10,12 @@ the PPE solve and the halo run one thread per rank.  Writes OUT/threads_<case>.m
 
 import argparse
 import os
-import sys
 import tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-from accuracy import run_case, write_results  # noqa: E402
-from common import median_run, phase_table  # noqa: E402
+from sph_petsc.runner import run_case
+
+from bench.common import ROOT, write_results
+from bench.common import median_run, phase_table
 
 LAYOUTS = ((2, 1), (1, 2), (1, 1))   # (ranks, threads)
 

@@ -19,7 +19,6 @@ after its checkpoint and summary; any other failure on one rank aborts all ranks
 from __future__ import annotations
 
 import argparse
-import glob
 import logging
 import os
 import signal
@@ -30,25 +29,9 @@ EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
 
 
-def _one_thread_per_rank():
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-
-
-def _ensure_petsc4py():
-    """Debian installs petsc4py under $PETSC_DIR; find it when PETSC_DIR is unset."""
-    try:
-        import petsc4py  # noqa: F401
-        return
-    except ImportError:
-        pass
-    for d in sorted(glob.glob("/usr/lib/petscdir/petsc*/x86_64-linux-gnu-real")) + \
-            sorted(glob.glob("/usr/lib/petscdir/petsc*/*-real")):
-        site = os.path.join(d, "lib", "python3", "dist-packages")
-        if os.path.isdir(os.path.join(site, "petsc4py")):
-            os.environ.setdefault("PETSC_DIR", d)
-            sys.path.append(site)
-            return
+from .runner import ensure_petsc4py as _ensure_petsc4py  # noqa: E402,F401  (tests import it from here)
+from .runner import one_thread_per_rank as _one_thread_per_rank  # noqa: E402
+from .runner import setup_logging  # noqa: E402,F401
 
 
 class _Parser(argparse.ArgumentParser):
@@ -76,17 +59,6 @@ def build_parser():
     p.add_argument("--threads", type=int, default=1, metavar="N",
                    help="Numba threads per rank for the passes over the pairs (default 1; ranks x threads = cores)")
     return p
-
-
-def setup_logging(rank, quiet):
-    handler = logging.StreamHandler(sys.stdout if rank == 0 else sys.stderr)
-    fmt = "%(message)s" if rank == 0 else f"[rank {rank}] %(levelname)s %(message)s"
-    handler.setFormatter(logging.Formatter(fmt))
-    log = logging.getLogger("sph_petsc")
-    log.handlers[:] = [handler]
-    log.propagate = False
-    # rank 0 reports progress; the other ranks only speak up for errors
-    log.setLevel(logging.ERROR if rank else (logging.WARNING if quiet else logging.INFO))
 
 
 def main(argv=None):
@@ -125,13 +97,9 @@ def main(argv=None):
     except ConfigError as e:
         return _fail(f"sph-petsc: error: {e}", EXIT_BAD_INPUT)
 
-    _ensure_petsc4py()
-    from mpi4py import MPI
-    import petsc4py
+    from .runner import start
 
-    comm = MPI.COMM_WORLD
-    petsc4py.init([sys.argv[0]] + rest, comm=comm)
-    setup_logging(comm.Get_rank(), args.quiet)
+    comm = start(rest, args.quiet)
 
     from . import preflight
 
@@ -142,12 +110,13 @@ def main(argv=None):
 
     from .decomposition import MigrationError
     from .ppe import SolverError
-    from .simulation import BlowUpError, Simulation
+    from .runner import run
+    from .simulation import BlowUpError
 
     out = args.resume or args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.case))[0])
     try:
-        summary = Simulation(case, comm, out, quiet=args.quiet, resume=checkpoint, stop=stop,
-                             petsc_args=rest, threads=args.threads).run()
+        summary = run(case, out, comm, quiet=args.quiet, resume=checkpoint, stop=stop, petsc_args=rest,
+                      threads=args.threads)
     except (SolverError, MigrationError, BlowUpError) as e:
         return _fail(f"sph-petsc: run stopped: {e} (summary in {out}/summary.json)", EXIT_RUN_FAILED)
     except Exception:

@@ -183,7 +183,7 @@ def views_3d(run_dir, out, times=(0.4, 0.6, 1.0, 1.6, 3.0, 6.0), vmax=4.0):
     sc = None
     for row, k in enumerate(picks):
         d = _read(snaps[k])
-        fluid = d["kind"] == 0
+        fluid = d["kind"] == FLUID
         x, speed = d["position"][fluid], np.linalg.norm(d["velocity"][fluid], axis=1)
         ax3 = fig.add_subplot(grid[row, 0], projection="3d")
         _perspective(ax3, x, speed, case, vmax)
@@ -214,7 +214,7 @@ def animation_3d(run_dir, out, vmax=4.0, max_frames=80):
 
     def draw(k):
         d = _read(frames[k])
-        fluid = d["kind"] == 0
+        fluid = d["kind"] == FLUID
         x, speed = d["position"][fluid], np.linalg.norm(d["velocity"][fluid], axis=1)
         for ax in axes:
             ax.clear()
@@ -300,7 +300,7 @@ def plot_run(run_dir, out=None, win=(10.0, 20.0), every=0.2, panels=6, gif=True,
             fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 2.6 * nrow + 0.6), squeeze=False)
             data = [_read(snaps[k]) for k in picks]
             vmax = vmax_p if what == "pressure" else max(
-                0.05, max(np.hypot(*d["velocity"][d["kind"] == 0][:, [0, -1]].T).max() for d in data)) * 8
+                0.05, max(np.hypot(*d["velocity"][d["kind"] == FLUID][:, [0, -1]].T).max() for d in data)) * 8
             sc = None
             for ax, d in zip(axes.flat, data):
                 sc = _frame(ax, d, size, what, 0.0, vmax)

@@ -8,7 +8,6 @@ ranks).  Tests that start their own `mpirun` are marked `serial_only`, the bench
 
 import os
 import subprocess
-import sys
 
 import pytest
 
@@ -48,12 +47,9 @@ def pytest_collection_modifyitems(config, items):
 
 
 def cli_command(args, ranks):
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1")
-    for k in [k for k in env if k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_ess", "OMPI_MCA_orte"))]:
-        env.pop(k)  # never inherit an enclosing mpirun
-    cmd = ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, "-m", "sph_petsc"] + list(args)
-    return cmd, env
+    from sph_petsc.runner import mpi_env, mpirun
+
+    return mpirun(ranks, "-m", "sph_petsc", *args), mpi_env()
 
 
 def run_cli(args, ranks=1, timeout=600):

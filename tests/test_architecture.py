@@ -15,14 +15,15 @@ LAYERS = [
      "runstate"},
     {"boundary", "geometry", "decomposition", "probes", "ppe", "neighbors", "checkpoint"},
     {"operators", "preflight"},
-    {"fused"},
+    {"fused", "analysis"},
     {"scheme"},
     {"monitors"},
     {"simulation"},
-    {"cli", "plot"},
+    {"runner", "plot"},
+    {"cli"},
     {"__main__", "tools"},
 ]
-PETSC = {"ppe", "cli", "preflight", "timing", "tools"}   # the modules that may import petsc4py
+PETSC = {"ppe", "preflight", "timing", "runner"}   # the modules that may import petsc4py
 
 
 def module_imports(path, name):

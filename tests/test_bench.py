@@ -136,7 +136,7 @@ def run_script(args, timeout=600):
 
 @pytest.mark.bench
 def test_accuracy_benchmark_smoke(tmp_path):
-    proc = run_script(["bench/accuracy.py", "--smoke", "--out", str(tmp_path)])
+    proc = run_script(["-m", "bench.accuracy", "--smoke", "--out", str(tmp_path)])
     assert proc.returncode == 0, proc.stderr[-2000:]
     table = open(tmp_path / "accuracy.md").read()
     for name in ("hydrostatic", "standing_wave", "dam_break"):
@@ -150,7 +150,7 @@ def test_accuracy_benchmark_smoke(tmp_path):
 
 @pytest.mark.bench
 def test_solver_benchmark_smoke(tmp_path):
-    proc = run_script(["bench/solvers.py", "--smoke", "--out", str(tmp_path)])
+    proc = run_script(["-m", "bench.solvers", "--smoke", "--out", str(tmp_path)])
     assert proc.returncode == 0, proc.stderr[-2000:]
     table = open(tmp_path / "solvers.md").read()
     assert "BoomerAMG" in table and table.count("\n") >= 4
@@ -158,7 +158,7 @@ def test_solver_benchmark_smoke(tmp_path):
 
 @pytest.mark.bench
 def test_profile_benchmark_smoke(tmp_path):
-    proc = run_script(["bench/profile.py", "--smoke", "--out", str(tmp_path)])
+    proc = run_script(["-m", "bench.profile", "--smoke", "--out", str(tmp_path)])
     assert proc.returncode == 0, proc.stderr[-2000:]
     import json
     raw = json.load(open(tmp_path / "profile_smoke.json"))
@@ -170,7 +170,7 @@ def test_profile_benchmark_smoke(tmp_path):
 
 @pytest.mark.bench
 def test_ppe_replay_benchmark_smoke(tmp_path):
-    proc = run_script(["bench/ppe_replay.py", "--at", "0.02", "--systems", "3", "--repeat", "1",
+    proc = run_script(["-m", "bench.ppe_replay", "--at", "0.02", "--systems", "3", "--repeat", "1",
                        "--out", str(tmp_path)])
     assert proc.returncode == 0, proc.stderr[-2000:]
     table = open(tmp_path / "ppe_replay.md").read()
@@ -179,7 +179,7 @@ def test_ppe_replay_benchmark_smoke(tmp_path):
 
 @pytest.mark.bench
 def test_amg_cost_benchmark_smoke():
-    proc = run_script(["bench/amg_cost.py", "--sizes", "10", "20", "--repeat", "1"])
+    proc = run_script(["-m", "bench.amg_cost", "--sizes", "10", "20", "--repeat", "1"])
     assert proc.returncode == 0, proc.stderr[-2000:]
     rows = [ln for ln in proc.stdout.splitlines() if ln.startswith("| 1 |") or ln.startswith("| 2 |")]
     assert len(rows) == 4
@@ -275,7 +275,7 @@ def test_particle_quality_smoke(tmp_path):
                        "--set", "time.t_end=0.02", "--set", "time.output_interval=0.01"])
     assert proc.returncode == 0, proc.stderr[-2000:]
     png = tmp_path / "map.png"
-    proc = run_script(["bench/particle_quality.py", str(out), "--times", "0.02", "--map", "0.02", "--map-out", str(png)])
+    proc = run_script(["-m", "bench.particle_quality", str(out), "--times", "0.02", "--map", "0.02", "--map-out", str(png)])
     assert proc.returncode == 0, proc.stderr[-2000:]
     rows = {ln.split("|")[1].strip(): ln for ln in proc.stdout.splitlines() if ln.startswith("| ")}
     assert {"next to a solid", "free-surface layer", "bulk"} <= set(rows)
@@ -286,7 +286,7 @@ def test_particle_quality_smoke(tmp_path):
 
 @pytest.mark.bench
 def test_headline_benchmark_smoke(tmp_path):
-    proc = run_script(["bench/headline.py", "--ranks", "1", "--t-end", "0.05", "--out", str(tmp_path)])
+    proc = run_script(["-m", "bench.headline", "--ranks", "1", "--t-end", "0.05", "--out", str(tmp_path)])
     assert proc.returncode == 0, proc.stderr[-2000:]
     table = open(tmp_path / "headline.md").read()
     assert "| 1e-3 | ok |" in table and "| auto | ok |" in table and "auto / fixed" in table
@@ -298,8 +298,7 @@ def test_headline_benchmark_smoke(tmp_path):
 def test_sloshing_study_claims_an_ordering_only_beyond_the_spread(tmp_path):
     """Ensembles are ordered only where their ranges do not overlap and each has 3 members;
     the rises are read in the 10-20 s window only."""
-    sys.path.insert(0, os.path.join(ROOT, "bench"))
-    import sloshing_study as st
+    import bench.sloshing_study as st
 
     def ens(lo, hi, n=3):
         return {"rise_both": {"mean": (lo + hi) / 2, "min": lo, "max": hi, "n": n}}
@@ -327,7 +326,7 @@ def test_sloshing_study_claims_an_ordering_only_beyond_the_spread(tmp_path):
 def test_cost_model_benchmark_smoke(tmp_path):
     """The cost model runs on 2 ranks, counts the work of its steps and measures a positive
     bound for every phase that has one (the bounds are what the table compares against)."""
-    proc = run_script(["bench/cost_model.py", "--case", "slosh", "--t0", "0.005", "--steps", "5",
+    proc = run_script(["-m", "bench.cost_model", "--case", "slosh", "--t0", "0.005", "--steps", "5",
                        "--out", str(tmp_path)])
     assert proc.returncode == 0, proc.stderr[-2000:]
     import json

@@ -108,7 +108,7 @@ def test_short_dam_break_3d_with_obstacle(tmp_path, ranks):
     size = np.array(s["config"]["tank"]["size"])
     for f in sorted(glob.glob(str(out / "snapshots" / "snap_*.h5"))):
         d = read_snapshot(f)
-        x = d["position"][d["kind"] == 0]
+        x = d["position"][d["kind"] == FLUID]
         assert len(x) == s["n_fluid"]
         assert np.all(x[:, :2] > 0) and np.all(x[:, :2] < size[:2]) and np.all(x[:, 2] > 0)
         assert not np.any(np.all((x > BOX_LO) & (x < BOX_HI), axis=1))

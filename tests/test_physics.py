@@ -11,7 +11,7 @@ from sph_petsc.config import load_case
 from sph_petsc.geometry import linear_period
 from sph_petsc.output import read_snapshot
 from sph_petsc.simulation import Simulation
-from sph_petsc.tools.validate import first_period, hydrostatic_error
+from sph_petsc.analysis import first_period, hydrostatic_error
 
 
 def run(comm, out, name, overrides):

@@ -4,19 +4,18 @@ wall impact at its CFL step, and no fluid ends up inside a solid."""
 import glob
 import json
 import os
-import sys
 
 import numpy as np
 import pytest
 
-from conftest import CASES, ROOT, run_cli, run_cli_together
+from conftest import CASES, run_cli, run_cli_together
+from sph_petsc.analysis import hydrostatic_rms, velocity_noise
 from sph_petsc.boundary import keep_out_of_solids
 from sph_petsc.config import load_case
 from sph_petsc.output import read_snapshot
+from sph_petsc.particles import FLUID
 from sph_petsc.probes import surge_front
 
-sys.path.insert(0, os.path.join(ROOT, "bench"))
-from particle_quality import velocity_noise  # noqa: E402
 
 
 def box_noise(out):
@@ -26,12 +25,12 @@ def box_noise(out):
 
     snap = sorted(glob.glob(os.path.join(out, "snapshots", "snap_*.h5")))[-1]
     d = read_snapshot(snap)
-    fl = d["kind"] == 0
+    fl = d["kind"] == FLUID
     x, u, p = d["position"][fl], d["velocity"][fl], d["pressure"][fl]
     dx, h = 0.01, 0.012
     inner = (x[:, 1] > 0.03) & (x[:, 1] < 0.20)
     noise = velocity_noise(x, u, inner, h, normalisation(2, h), dx * dx)
-    prms = float(np.sqrt(np.mean((p[inner] - 1000 * 9.81 * (0.3 - x[inner, 1])) ** 2)))
+    prms = hydrostatic_rms(x[inner, 1], p[inner], 0.3, 1000.0, 9.81)
     return noise, prms, float(d["time"])
 
 
@@ -93,7 +92,7 @@ def test_dam_break_survives_the_wall_impact(tmp_path):
     fronts, inside = [], 0
     for f in sorted(glob.glob(str(out / "snapshots" / "snap_*.h5"))):
         d = read_snapshot(f)
-        x = d["position"][d["kind"] == 0]
+        x = d["position"][d["kind"] == FLUID]
         fronts.append(surge_front(x, 0.01))
         inside += int(np.sum((x[:, 0] < 0) | (x[:, 0] > L) | (x[:, 1] < 0)))
     assert max(fronts) >= L - 1e-9   # the surge reached the far wall

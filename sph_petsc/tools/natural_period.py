@@ -21,75 +21,12 @@ The result is printed and written to ``DIR/natural_period.json``.
 
 from __future__ import annotations
 
-import argparse
 import json
-import math
 import os
 import sys
 
-import numpy as np
 
-
-def crossings(t, s, up=True):
-    """Times where s crosses zero upward (or downward), linearly interpolated."""
-    t, s = np.asarray(t, float), np.asarray(s, float)
-    sel = (s[:-1] < 0) & (s[1:] >= 0) if up else (s[:-1] > 0) & (s[1:] <= 0)
-    k = np.nonzero(sel)[0]
-    return t[k] - s[k] * (t[k + 1] - t[k]) / (s[k + 1] - s[k])
-
-
-def _lsq(t, s, omega, zeta):
-    """Best (c, a, b) and residual of s ~ c + exp(-zeta omega t)(a sin wd t + b cos wd t)."""
-    wd = omega * math.sqrt(max(1.0 - zeta * zeta, 1e-12))
-    env = np.exp(-zeta * omega * t)
-    m = np.column_stack([np.ones_like(t), env * np.sin(wd * t), env * np.cos(wd * t)])
-    coef, *_ = np.linalg.lstsq(m, s, rcond=None)
-    r = s - m @ coef
-    return coef, float(r @ r)
-
-
-def extract(t, s, skip=0.0):
-    """(period, damping ratio, cycles) of a damped oscillation s(t).
-
-    Fits s = c + exp(-zeta w t)(a sin w_d t + b cos w_d t), w_d = w sqrt(1 - zeta^2), by
-    least squares: linear in (c, a, b), a grid search then a refinement in (w, zeta), started
-    from the periodogram's peak.  The period is 2 pi / w_d.  A fit uses the whole record, so
-    it is far less sensitive to particle-scale noise on the signal than single crossings.
-    A negative damping ratio means the oscillation grew: it is reported, not clipped.
-    ``skip`` drops the start of the record.
-    """
-    t, s = np.asarray(t, float), np.asarray(s, float)
-    keep = t >= skip
-    t, s = t[keep] - t[keep][0], s[keep]
-    c = crossings(t, s - s.mean())
-    if len(c) < 2:
-        raise ValueError("the signal has fewer than two up-crossings: no period can be measured")
-    # start from the strongest peak of the periodogram, not from the mean spacing of the
-    # up-crossings: splashes at a wall add crossings, and on the box case's noisy record
-    # the crossings gave half the period and the fit locked onto 0.598 s (zeta -0.25)
-    dt = float(np.median(np.diff(t)))
-    spec = np.abs(np.fft.rfft(s - s.mean(), 16 * len(s)))
-    freq = np.fft.rfftfreq(16 * len(s), dt)
-    w0 = 2 * math.pi * float(freq[1:][np.argmax(spec[1:])])
-    best = (np.inf, w0, 0.0)
-    for w in w0 * np.linspace(0.8, 1.2, 81):
-        for z in np.linspace(-0.05, 0.2, 51):
-            res = _lsq(t, s, w, z)[1]
-            if res < best[0]:
-                best = (res, w, z)
-    _, w, z = best
-    dw, dz = 0.005 * w0, 0.005
-    for _ in range(40):                 # pattern search refinement
-        improved = False
-        for cw, cz in ((dw, 0), (-dw, 0), (0, dz), (0, -dz)):
-            zz = min(max(z + cz, -0.5), 0.5)
-            res = _lsq(t, s, w + cw, zz)[1]
-            if res < best[0]:
-                best, w, z, improved = (res, w + cw, zz), w + cw, zz, True
-        if not improved:
-            dw, dz = dw / 2, dz / 2
-    period = 2 * math.pi / (w * math.sqrt(1 - z * z))
-    return period, z, int(t[-1] / period)
+from ..analysis import crossings, extract  # noqa: F401  (re-exported)
 
 
 def signal(out, gauges=None):
@@ -133,7 +70,6 @@ def main(argv=None):
             return cli._fail(f"natural_period: {e}", cli.EXIT_RUN_FAILED)
         return 0
 
-    cli._one_thread_per_rank()
     ap = cli._Parser(prog="natural_period", description=__doc__.split("\n\n")[0])
     ap.add_argument("case")
     ap.add_argument("--periods", type=float, default=4.0, help="run length in linear periods (default 4)")
@@ -160,18 +96,14 @@ def main(argv=None):
             "output.snapshots=false"])
     except ConfigError as e:
         return cli._fail(f"natural_period: error: {e}", cli.EXIT_BAD_INPUT)
-    cli._ensure_petsc4py()
-    import petsc4py
-    from mpi4py import MPI
+    from .. import runner
+    from ..simulation import COLLECTIVE_ERRORS
 
-    comm = MPI.COMM_WORLD
-    petsc4py.init([sys.argv[0]] + rest, comm=comm)
-    cli.setup_logging(comm.Get_rank(), True)
-    from ..simulation import COLLECTIVE_ERRORS, Simulation
+    comm = runner.start(rest)
 
     out = args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.case))[0] + "_decay")
     try:
-        Simulation(case, comm, out, quiet=True).run()
+        runner.run(case, out, comm)
     except COLLECTIVE_ERRORS as e:
         return cli._fail(f"natural_period: run stopped: {e}", cli.EXIT_RUN_FAILED)
     if comm.Get_rank() == 0:

@@ -24,68 +24,31 @@ import tempfile
 
 import numpy as np
 
-from ..particles import FLUID
-from .natural_period import crossings
-
-
-def hydrostatic_error(snapshot, depth, dx, rho, g):
-    """(RMS of p - rho g (h - z) / rho g h below the surface layer, largest speed [m/s],
-    mean pressure of the bottom layer [Pa]) of a 2D snapshot of still water."""
-    fluid = snapshot["kind"] == FLUID
-    z, p, u = snapshot["position"][fluid, -1], snapshot["pressure"][fluid], snapshot["velocity"][fluid]
-    inner = z < depth - 1.5 * dx
-    rms = float(np.sqrt(np.mean((p[inner] - rho * g * (depth - z[inner])) ** 2)) / (rho * g * depth))
-    return rms, float(np.linalg.norm(u, axis=1).max()), float(p[z < dx].mean())
-
-
-def first_period(t, left, right):
-    """The first mode's period from its first half and whole period, and the ratio of the
-    symmetric to the antisymmetric part of the wall elevations.
-
-    The first mode is antisymmetric: eta(0) = a sin(wt), eta(L) = -a sin(wt), so its part
-    (eta_L - eta_R) / 2 crosses zero downward at T/2 and upward at T.  The second-order bound
-    harmonic (~cos 2kx cos 2wt) and the even modes are symmetric; they would shift the two
-    walls' crossings in opposite directions.
-    """
-    odd, even = (left - right) / 2, (left + right) / 2
-    half = crossings(t, odd, up=False)
-    full = crossings(t[t > 0.1], odd[t > 0.1], up=True)
-    if not len(half) or not len(full):
-        raise ValueError("the wall signal has no first-mode crossing")
-    return 2 * float(half[0]), float(full[0]), float(np.abs(even).max() / np.abs(odd).max())
+from ..analysis import first_period, hydrostatic_error, snapshots, wall_elevation
 
 
 def main(argv=None):
-    from .. import cli
+    from .. import runner
 
-    cli._one_thread_per_rank()
     ap = argparse.ArgumentParser(prog="validate", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", help="keep the runs here (default: a temporary directory)")
     args, rest = ap.parse_known_args(argv)
-    cli._ensure_petsc4py()
-    import petsc4py
-    from mpi4py import MPI
-
-    comm = MPI.COMM_WORLD
-    petsc4py.init([sys.argv[0]] + rest, comm=comm)
-    cli.setup_logging(comm.Get_rank(), True)
+    comm = runner.start(rest)
     from .. import version
     from ..config import load_case
     from ..geometry import linear_period
-    from ..output import read_snapshot
-    from ..simulation import Simulation
 
-    cases = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "cases")
+    cases = runner.CASES
     tmp = tempfile.mkdtemp() if comm.Get_rank() == 0 and not args.out else None
     root = args.out or comm.bcast(tmp)
     rows = []
 
     case = load_case(os.path.join(cases, "hydrostatic.yaml"), ["time.output_interval=1.0", "time.t_end=1.0"])
     out = os.path.join(root, "hydrostatic")
-    Simulation(case, comm, out, quiet=True).run()
+    runner.run(case, out, comm)
     comm.Barrier()
     if comm.Get_rank() == 0:
-        d = read_snapshot(os.path.join(out, "snapshots", "snap_00001.h5"))
+        d = snapshots(out)[-1]
         f, dx = case.fluid, case.particles.spacing
         rms, speed, _ = hydrostatic_error(d, case.fill.depth, dx, f.density, f.gravity)
         rows.append(("hydrostatic 2D, 1 s: pressure RMS / rho g h", f"{100 * rms:.2f} %", "2 %", rms <= 0.02))
@@ -94,11 +57,11 @@ def main(argv=None):
 
     case = load_case(os.path.join(cases, "standing_wave.yaml"), ["time.t_end=1.25", "output.snapshots=false"])
     out = os.path.join(root, "standing_wave")
-    Simulation(case, comm, out, quiet=True).run()
+    runner.run(case, out, comm)
     comm.Barrier()
     if comm.Get_rank() == 0:
         t1 = linear_period(case)
-        t, left, right = np.loadtxt(os.path.join(out, "wall_elevation.csv"), delimiter=",", skiprows=1).T
+        t, left, right = wall_elevation(out)
         half, full, sym = first_period(t, left, right)
         for name, v in (("from the first half period", half), ("from the first period", full)):
             err = v / t1 - 1

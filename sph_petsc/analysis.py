@@ -1,0 +1,231 @@
+"""The metrics of a run directory: one function per measurement, used alike by the tests,
+``sph_petsc.tools.validate``, the benchmarks and the studies (files only: no MPI, no PETSc).
+
+Reading a run: :func:`summary`, :func:`snapshots`, :func:`wall_elevation` (and
+:func:`sph_petsc.output.read_series` for any CSV record).
+Measurements: :func:`hydrostatic_error` and :func:`hydrostatic_rms` (still water against
+p = rho g (h - z)), :func:`velocity_noise` (particle-scale velocity noise),
+:func:`first_period` and :func:`extract` (sloshing periods and damping from a record),
+:func:`front_record` and :func:`record_error` (a dam-break front against an experiment's
+points, :func:`reference_points`), :func:`window_max`.
+Over runs: :func:`median_run`, :func:`phase_row`, :func:`median_shares`, :func:`ensemble`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import statistics
+
+import numpy as np
+
+from .kernels import Kernel, w as kernel_w
+from .neighbors import neighbour_lists
+from .operators import Neighbourhood
+from .output import read_series, read_snapshot
+from .particles import FLUID
+from .probes import surge_front
+from .timing import PHASES
+
+
+# -- reading a run -------------------------------------------------------------------
+def summary(run_dir):
+    """The run's summary.json."""
+    with open(os.path.join(run_dir, "summary.json")) as fh:
+        return json.load(fh)
+
+
+def snapshots(run_dir):
+    """Every snapshot of the run, in time order (:func:`sph_petsc.output.read_snapshot`)."""
+    d = os.path.join(run_dir, "snapshots")
+    return [read_snapshot(os.path.join(d, f)) for f in sorted(os.listdir(d)) if f.endswith(".h5")]
+
+
+def wall_elevation(run_dir):
+    """(t, left, right) of the run's wall-elevation record."""
+    return read_series(os.path.join(run_dir, "wall_elevation.csv"))[1].T
+
+
+def window_max(t, y, window):
+    """The largest finite y over t in ``window`` = (t0, t1), ends included."""
+    k = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
+    return float(np.nanmax(y[k]))
+
+
+# -- still water ---------------------------------------------------------------------
+def hydrostatic_rms(z, p, depth, rho, g):
+    """RMS of p - rho g max(h - z, 0) [Pa] over the given particles (heights ``z``)."""
+    return float(np.sqrt(np.mean((p - rho * g * np.maximum(depth - z, 0.0)) ** 2)))
+
+
+def hydrostatic_error(snapshot, depth, dx, rho, g):
+    """(RMS of p - rho g (h - z) / rho g h below the surface layer, largest speed [m/s],
+    mean pressure of the bottom layer [Pa]) of a 2D snapshot of still water."""
+    fluid = snapshot["kind"] == FLUID
+    z, p, u = snapshot["position"][fluid, -1], snapshot["pressure"][fluid], snapshot["velocity"][fluid]
+    inner = z < depth - 1.5 * dx
+    rms = hydrostatic_rms(z[inner], p[inner], depth, rho, g) / (rho * g * depth)
+    return rms, float(np.linalg.norm(u, axis=1).max()), float(p[z < dx].mean())
+
+
+# -- particle-scale noise ------------------------------------------------------------
+def velocity_deviation(x, u, h, alpha, vol):
+    """Per fluid particle: |u_i - Shepard mean of u over i's fluid support|, and the number
+    of fluid neighbours (``x``, ``u``: fluid particles only, so the walls' zero velocity does
+    not enter)."""
+    n = len(x)
+    ip, ind = neighbour_lists(x, n, 2 * h, np.arange(n))
+    dim = x.shape[1]
+    kernel = Kernel(dim, vol ** (1.0 / dim), h)
+    wk = Neighbourhood(x, np.zeros(n, dtype=np.int8), n, ip, ind, kernel).geo.pairs.wk
+    row = np.repeat(np.arange(n), np.diff(ip))
+    w0 = kernel_w(0.0, h, alpha)
+    den = w0 + np.bincount(row, weights=wk, minlength=n)
+    mean = np.stack([(w0 * u[:, d] + np.bincount(row, weights=wk * u[ind, d], minlength=n)) / den
+                     for d in range(x.shape[1])], axis=1)
+    return np.sqrt(((u - mean) ** 2).sum(axis=1)), np.diff(ip)
+
+
+def velocity_noise(x, u, inner, h, alpha, vol, min_neighbours=14):
+    """RMS of :func:`velocity_deviation` over the ``inner`` particles with at least
+    ``min_neighbours`` fluid neighbours."""
+    dev, nb = velocity_deviation(x, u, h, alpha, vol)
+    sel = inner & (nb >= min_neighbours)
+    if not sel.any():
+        return float("nan")
+    return float(np.sqrt((dev[sel] ** 2).mean()))
+
+
+# -- a front against an experiment ---------------------------------------------------
+def reference_points(path):
+    """(T, Z) of an experiment's CSV (``#`` comments, a header row starting with T)."""
+    rows = [r for r in np.loadtxt(path, delimiter=",", comments="#", dtype=str) if r[0] != "T"]
+    ref = np.array(rows, dtype=float)
+    return ref[:, 0], ref[:, 1]
+
+
+def front_record(run_dir, dx, a, g):
+    """(T, Z) of the surge front of a 2D dam break in its snapshots, in Martin & Moyce's
+    units: T = t sqrt(2 g / a), Z = x_front / a (front: :func:`sph_petsc.probes.surge_front`)."""
+    ts, zs = [], []
+    for d in snapshots(run_dir):
+        ts.append(d["time"] * math.sqrt(2 * g / a))
+        zs.append(surge_front(d["position"][d["kind"] == FLUID], dx) / a)
+    return np.array(ts), np.array(zs)
+
+
+def record_error(t_ref, y_ref, t, y, delay=0.0):
+    """RMS of y(t_ref - delay) - y_ref over the reference points that the record reaches
+    (t_ref <= t[-1] + delay): the simulation delayed by ``delay`` against the experiment."""
+    m = t_ref <= t[-1] + delay + 1e-9
+    return float(np.sqrt(np.mean((np.interp(t_ref[m] - delay, t, y) - y_ref[m]) ** 2)))
+
+
+# -- over runs -----------------------------------------------------------------------
+def median_run(summaries):
+    """The summary with the median wall time among those whose status is ok, or None."""
+    ok = sorted((s for s in summaries if s.get("status") == "ok"), key=lambda s: s["wall_seconds"])
+    return ok[len(ok) // 2] if ok else None
+
+
+def phase_row(summary):
+    """ms per step of each phase (max over ranks) and of the rest of the time loop."""
+    steps = max(summary.get("steps", 0), 1)
+    ph = summary.get("phase_seconds", {})
+    row = {k: 1e3 * ph.get(k, 0.0) / steps for k in PHASES}
+    row["rest"] = 1e3 * summary["wall_seconds"] / steps - sum(row.values())
+    return row
+
+
+def median_shares(summaries, phases=PHASES):
+    """The median over ``summaries`` of each phase's share of the time loop, in per cent."""
+    return {p: statistics.median(100 * s["phase_seconds"][p] / s["wall_seconds"] for s in summaries) for p in phases}
+
+
+def ensemble(values):
+    """An ensemble's statistics of one measurement: mean, min, max, spread = max - min,
+    and the number of members."""
+    v = np.asarray(values, dtype=float)
+    return {"mean": float(np.mean(v)), "min": float(np.min(v)), "max": float(np.max(v)),
+            "spread": float(np.ptp(v)), "n": len(v)}
+
+
+# -- sloshing records ----------------------------------------------------------------
+def crossings(t, s, up=True):
+    """Times where s crosses zero upward (or downward), linearly interpolated."""
+    t, s = np.asarray(t, float), np.asarray(s, float)
+    sel = (s[:-1] < 0) & (s[1:] >= 0) if up else (s[:-1] > 0) & (s[1:] <= 0)
+    k = np.nonzero(sel)[0]
+    return t[k] - s[k] * (t[k + 1] - t[k]) / (s[k + 1] - s[k])
+
+
+def _lsq(t, s, omega, zeta):
+    """Best (c, a, b) and residual of s ~ c + exp(-zeta omega t)(a sin wd t + b cos wd t)."""
+    wd = omega * math.sqrt(max(1.0 - zeta * zeta, 1e-12))
+    env = np.exp(-zeta * omega * t)
+    m = np.column_stack([np.ones_like(t), env * np.sin(wd * t), env * np.cos(wd * t)])
+    coef, *_ = np.linalg.lstsq(m, s, rcond=None)
+    r = s - m @ coef
+    return coef, float(r @ r)
+
+
+def extract(t, s, skip=0.0):
+    """(period, damping ratio, cycles) of a damped oscillation s(t).
+
+    Fits s = c + exp(-zeta w t)(a sin w_d t + b cos w_d t), w_d = w sqrt(1 - zeta^2), by
+    least squares: linear in (c, a, b), a grid search then a refinement in (w, zeta), started
+    from the periodogram's peak.  The period is 2 pi / w_d.  A fit uses the whole record, so
+    it is far less sensitive to particle-scale noise on the signal than single crossings.
+    A negative damping ratio means the oscillation grew: it is reported, not clipped.
+    ``skip`` drops the start of the record.
+    """
+    t, s = np.asarray(t, float), np.asarray(s, float)
+    keep = t >= skip
+    t, s = t[keep] - t[keep][0], s[keep]
+    c = crossings(t, s - s.mean())
+    if len(c) < 2:
+        raise ValueError("the signal has fewer than two up-crossings: no period can be measured")
+    # start from the strongest peak of the periodogram, not from the mean spacing of the
+    # up-crossings: splashes at a wall add crossings, and on the box case's noisy record
+    # the crossings gave half the period and the fit locked onto 0.598 s (zeta -0.25)
+    dt = float(np.median(np.diff(t)))
+    spec = np.abs(np.fft.rfft(s - s.mean(), 16 * len(s)))
+    freq = np.fft.rfftfreq(16 * len(s), dt)
+    w0 = 2 * math.pi * float(freq[1:][np.argmax(spec[1:])])
+    best = (np.inf, w0, 0.0)
+    for w in w0 * np.linspace(0.8, 1.2, 81):
+        for z in np.linspace(-0.05, 0.2, 51):
+            res = _lsq(t, s, w, z)[1]
+            if res < best[0]:
+                best = (res, w, z)
+    _, w, z = best
+    dw, dz = 0.005 * w0, 0.005
+    for _ in range(40):                 # pattern search refinement
+        improved = False
+        for cw, cz in ((dw, 0), (-dw, 0), (0, dz), (0, -dz)):
+            zz = min(max(z + cz, -0.5), 0.5)
+            res = _lsq(t, s, w + cw, zz)[1]
+            if res < best[0]:
+                best, w, z, improved = (res, w + cw, zz), w + cw, zz, True
+        if not improved:
+            dw, dz = dw / 2, dz / 2
+    period = 2 * math.pi / (w * math.sqrt(1 - z * z))
+    return period, z, int(t[-1] / period)
+
+
+def first_period(t, left, right):
+    """The first mode's period from its first half and whole period, and the ratio of the
+    symmetric to the antisymmetric part of the wall elevations.
+
+    The first mode is antisymmetric: eta(0) = a sin(wt), eta(L) = -a sin(wt), so its part
+    (eta_L - eta_R) / 2 crosses zero downward at T/2 and upward at T.  The second-order bound
+    harmonic (~cos 2kx cos 2wt) and the even modes are symmetric; they would shift the two
+    walls' crossings in opposite directions.
+    """
+    odd, even = (left - right) / 2, (left + right) / 2
+    half = crossings(t, odd, up=False)
+    full = crossings(t[t > 0.1], odd[t > 0.1], up=True)
+    if not len(half) or not len(full):
+        raise ValueError("the wall signal has no first-mode crossing")
+    return 2 * float(half[0]), float(full[0]), float(np.abs(even).max() / np.abs(odd).max())

@@ -1,0 +1,128 @@
+"""One way to run a case from Python: in this process (on its MPI ranks), or as a new
+``mpirun`` job.  Tests, benchmarks and tools run cases through here; the command line
+(:mod:`sph_petsc.cli`) is the same path with argument parsing and exit codes.
+
+In this process::
+
+    comm = runner.start()                       # one thread per rank, PETSc initialised once
+    summary = runner.run(case, "runs/x", comm)  # collective: every rank calls it
+
+As a job (returns its summary.json, or a stand-in whose status says why there is none)::
+
+    summary = runner.run_case("slosh.yaml", "runs/x", ["time.t_end=1"], ranks=2)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CASES = os.path.join(ROOT, "cases")
+
+
+def one_thread_per_rank():
+    """Ranks fill the cores: one OpenMP, BLAS and Numba thread each unless set otherwise."""
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+
+
+def ensure_petsc4py():
+    """Debian installs petsc4py under $PETSC_DIR; find it when PETSC_DIR is unset."""
+    import glob
+
+    try:
+        import petsc4py  # noqa: F401
+        return
+    except ImportError:
+        pass
+    for d in sorted(glob.glob("/usr/lib/petscdir/petsc*/x86_64-linux-gnu-real")) + \
+            sorted(glob.glob("/usr/lib/petscdir/petsc*/*-real")):
+        site = os.path.join(d, "lib", "python3", "dist-packages")
+        if os.path.isdir(os.path.join(site, "petsc4py")):
+            os.environ.setdefault("PETSC_DIR", d)
+            sys.path.append(site)
+            return
+
+
+def setup_logging(rank, quiet):
+    """Rank 0 reports progress on stdout; the other ranks only speak up for errors."""
+    import logging
+
+    handler = logging.StreamHandler(sys.stdout if rank == 0 else sys.stderr)
+    fmt = "%(message)s" if rank == 0 else f"[rank {rank}] %(levelname)s %(message)s"
+    handler.setFormatter(logging.Formatter(fmt))
+    log = logging.getLogger("sph_petsc")
+    log.handlers[:] = [handler]
+    log.propagate = False
+    log.setLevel(logging.ERROR if rank else (logging.WARNING if quiet else logging.INFO))
+
+
+def start(petsc_args=(), quiet=True):
+    """This process's ranks ready to run cases: threads, PETSc initialised (once, with
+    ``petsc_args``), logging.  Returns ``MPI.COMM_WORLD``."""
+    one_thread_per_rank()
+    ensure_petsc4py()
+    import petsc4py
+    from mpi4py import MPI
+
+    comm = MPI.COMM_WORLD
+    petsc4py.init([sys.argv[0]] + list(petsc_args), comm=comm)
+    setup_logging(comm.Get_rank(), quiet)
+    return comm
+
+
+def run(case, out, comm=None, *, quiet=True, resume=None, stop=None, petsc_args=(), threads=1):
+    """Run ``case`` (a :class:`sph_petsc.config.Case`) into ``out`` on ``comm``'s ranks
+    (default: :func:`start`'s); collective.  Returns the summary; a collective error
+    (:data:`sph_petsc.simulation.COLLECTIVE_ERRORS`) propagates after summary.json."""
+    from .simulation import Simulation
+
+    comm = comm if comm is not None else start(petsc_args, quiet)
+    return Simulation(case, comm, out, quiet=quiet, resume=resume, stop=stop, petsc_args=petsc_args,
+                      threads=threads).run()
+
+
+def mpi_env(threads=1):
+    """The environment of an ``mpirun`` started from Python: root and oversubscription
+    allowed, one thread per rank, nothing inherited from an enclosing ``mpirun``."""
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS=str(threads))
+    for k in [k for k in env if k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_ess", "OMPI_MCA_orte"))]:
+        env.pop(k)
+    return env
+
+
+def mpirun(ranks, *args):
+    """The command line that runs this interpreter with ``args`` on ``ranks`` MPI ranks."""
+    return ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, *args]
+
+
+def run_cli(args, ranks=1, timeout=None):
+    """``python -m sph_petsc ARGS`` as an ``mpirun`` job of ``ranks`` ranks; the
+    CompletedProcess (stdout and stderr as text)."""
+    return subprocess.run(mpirun(ranks, "-m", "sph_petsc", *args), cwd=ROOT, env=mpi_env(), capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def run_case(case, out, overrides=(), ranks=1, args=(), timeout=None):
+    """Run a case file (a name in ``cases/``, or a path) as a job into ``out``, with the
+    ``--set`` ``overrides`` and further CLI ``args``; its summary.json, or a stand-in with
+    ``status: aborted: <the last line of stderr>`` when it wrote none."""
+    cmd = [os.path.join(CASES, case), "--out", out, "--quiet", *args]
+    for o in overrides:
+        cmd += ["--set", o]
+    proc = run_cli(cmd, ranks, timeout)
+    path = os.path.join(out, "summary.json")
+    if not os.path.exists(path):   # the run aborted before writing its summary
+        last = [ln for ln in proc.stderr.splitlines() if ln.strip()][-1:] if proc.stderr else ["?"]
+        return {"status": f"aborted: {last[0][:120]}", "n_fluid": 0, "n_wall": 0, "steps": 0, "wall_seconds": 0.0,
+                "seconds_per_step": float("nan"), "ppe_iterations_mean": float("nan"),
+                "phase_seconds": {k: float("nan") for k in ("ppe_solve", "ppe_assembly")}}
+    with open(path) as fh:
+        summary = json.load(fh)
+    if proc.returncode != 0:
+        summary["stderr"] = proc.stderr.strip().splitlines()[-1:] if proc.stderr else []
+    return summary

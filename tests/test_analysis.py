@@ -1,0 +1,113 @@
+"""Each metric of sph_petsc.analysis once, against data whose answer is known."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from sph_petsc import analysis as an
+from sph_petsc.kernels import normalisation
+from sph_petsc.particles import FLUID, WALL
+from sph_petsc.timing import PHASES
+
+RHO, G = 1000.0, 9.81
+
+
+def still_water(depth=0.3, dx=0.01, offset=0.0):
+    z = (np.arange(int(depth / dx)) + 0.5) * dx
+    x = np.stack([np.full_like(z, 0.05), z], axis=1)
+    x = np.vstack([x, [[0.05, -0.005]]])   # a wall particle below: not fluid
+    kind = np.array([FLUID] * len(z) + [WALL], dtype=np.int8)
+    p = np.append(RHO * G * (depth - z) + offset, 5e4)
+    u = np.zeros_like(x)
+    u[3] = (0.0, 0.002)
+    return {"position": x, "pressure": p, "velocity": u, "kind": kind}
+
+
+def test_hydrostatic_rms_is_the_deviation_from_rho_g_h_minus_z():
+    z = np.linspace(0, 0.3, 31)
+    assert an.hydrostatic_rms(z, RHO * G * (0.3 - z), 0.3, RHO, G) == pytest.approx(0.0, abs=1e-9)
+    assert an.hydrostatic_rms(z, RHO * G * (0.3 - z) + 7.0, 0.3, RHO, G) == pytest.approx(7.0)
+    assert an.hydrostatic_rms(np.array([0.4]), np.array([3.0]), 0.3, RHO, G) == pytest.approx(3.0)   # above: p = 0
+
+
+def test_hydrostatic_error_counts_fluid_below_the_surface_layer():
+    rms, speed, bottom = an.hydrostatic_error(still_water(offset=12.0), 0.3, 0.01, RHO, G)
+    assert rms == pytest.approx(12.0 / (RHO * G * 0.3))
+    assert speed == pytest.approx(0.002)
+    assert bottom == pytest.approx(RHO * G * 0.295 + 12.0)   # the wall particle's 5e4 Pa is left out
+
+
+def test_velocity_noise_is_zero_for_a_uniform_flow_and_not_for_noise():
+    dx, h = 0.01, 0.012
+    g = (np.stack(np.meshgrid(np.arange(20), np.arange(20), indexing="ij"), -1).reshape(-1, 2) + 0.5) * dx
+    inner = np.all((g > 4 * dx) & (g < 16 * dx), axis=1)
+    u = np.tile([0.3, -0.1], (len(g), 1))
+    assert an.velocity_noise(g, u, inner, h, normalisation(2, h), dx * dx) == pytest.approx(0.0, abs=1e-12)
+    u[::2] += 0.01
+    assert an.velocity_noise(g, u, inner, h, normalisation(2, h), dx * dx) > 1e-3
+
+
+def test_record_error_against_points_with_and_without_a_delay():
+    t = np.linspace(0, 4, 401)
+    t_ref = np.array([0.5, 1.0, 2.0, 3.0, 5.0])   # 5.0: beyond the record, left out
+    assert an.record_error(t_ref, np.sin(t_ref), t, np.sin(t)) == pytest.approx(0.0, abs=1e-4)
+    assert an.record_error(t_ref, np.sin(t_ref) + 0.2, t, np.sin(t)) == pytest.approx(0.2, abs=1e-4)
+    # a simulation that runs 0.3 early matches when delayed by 0.3
+    assert an.record_error(t_ref[:3], np.sin(t_ref[:3]), t, np.sin(t + 0.3), delay=0.3) == pytest.approx(0, abs=1e-3)
+
+
+def test_reference_points_reads_a_commented_csv(tmp_path):
+    f = tmp_path / "ref.csv"
+    f.write_text("# source: a paper\n# units: T, Z\nT,Z\n0.5,1.1\n1.0,1.4\n")
+    t, z = an.reference_points(str(f))
+    assert t.tolist() == [0.5, 1.0] and z.tolist() == [1.1, 1.4]
+
+
+def test_front_record_is_in_martin_and_moyce_units(monkeypatch):
+    a, g, dx = 0.1, 9.81, 0.01
+    col = (np.stack(np.meshgrid(np.arange(10), np.arange(5), indexing="ij"), -1).reshape(-1, 2) + 0.5) * dx
+    snaps = [{"time": 0.1, "position": col, "kind": np.zeros(len(col), dtype=np.int8)}]
+    monkeypatch.setattr(an, "snapshots", lambda run_dir: snaps)
+    T, Z = an.front_record("unused", dx, a, g)
+    assert T[0] == pytest.approx(0.1 * math.sqrt(2 * g / a))
+    assert Z[0] == pytest.approx(0.1 / a)   # the far edge of the last column: x = 10 dx
+
+
+def test_extract_recovers_a_damped_sinusoid():
+    t = np.arange(0, 8, 0.005)
+    period, zeta = 1.1133, 0.01
+    w = 2 * math.pi / period / math.sqrt(1 - zeta ** 2)
+    s = 0.02 * np.exp(-zeta * w * t) * np.sin(w * math.sqrt(1 - zeta ** 2) * t)
+    got_t, got_z, cycles = an.extract(t, s)
+    assert got_t == pytest.approx(period, rel=1e-3) and got_z == pytest.approx(zeta, abs=2e-3) and cycles == 7
+
+
+def test_crossings_and_first_period_of_an_antisymmetric_mode():
+    t = np.arange(0, 3, 0.001)
+    T = 1.2
+    assert an.crossings(t, np.sin(2 * np.pi * t / T), up=False)[0] == pytest.approx(T / 2, abs=1e-6)
+    left = 0.01 * np.sin(2 * np.pi * t / T)
+    half, full, sym = an.first_period(t, left, -left)
+    assert half == pytest.approx(T, abs=1e-5) and full == pytest.approx(T, abs=1e-5) and sym == pytest.approx(0)
+
+
+def test_run_files_and_window_max(tmp_path):
+    (tmp_path / "summary.json").write_text(json.dumps({"status": "ok", "steps": 3}))
+    (tmp_path / "wall_elevation.csv").write_text("t,left,right\n0,0.0,0.1\n0.5,0.2,nan\n1.0,0.1,0.3\n")
+    assert an.summary(str(tmp_path))["steps"] == 3
+    t, left, right = an.wall_elevation(str(tmp_path))
+    assert t.tolist() == [0, 0.5, 1.0] and left.tolist() == [0.0, 0.2, 0.1]
+    assert an.window_max(t, right, (0.0, 0.5)) == pytest.approx(0.1)   # a dry gauge (nan) is skipped
+    assert an.window_max(t, left, (0.5, 1.0)) == pytest.approx(0.2)
+
+
+def test_runs_statistics():
+    runs = [{"status": "ok", "wall_seconds": w, "steps": 10, "phase_seconds": {k: w / 10 for k in PHASES}}
+            for w in (3.0, 1.0, 2.0)] + [{"status": "failed: x", "wall_seconds": 0.1}]
+    assert an.median_run(runs)["wall_seconds"] == 2.0
+    row = an.phase_row(runs[0])
+    assert row[PHASES[0]] == pytest.approx(30.0) and row["rest"] == pytest.approx(300.0 - 30.0 * len(PHASES))
+    assert an.median_shares(runs[:3]) == {k: pytest.approx(10.0) for k in PHASES}
+    assert an.ensemble([1.0, 3.0, 2.0]) == {"mean": 2.0, "min": 1.0, "max": 3.0, "spread": 2.0, "n": 3}
