@@ -292,7 +292,8 @@ def test_headline_benchmark_smoke(tmp_path):
     assert "| 1e-3 | ok |" in table and "| auto | ok |" in table and "auto / fixed" in table
     import json
     raw = json.load(open(tmp_path / "headline.json"))
-    assert raw["1e-3"]["steps"] == 50 and raw["auto"]["steps"] < 50     # the step really was adaptive
+    assert raw["1e-3"][0]["steps"] == 50 and raw["auto"][0]["steps"] < 50     # the step really was adaptive
+    assert raw["1e-3"][0]["ranks"] == 1 and raw["auto"][0]["dt"] == "auto"    # the settings were in force
 
 
 def test_sloshing_study_claims_an_ordering_only_beyond_the_spread(tmp_path):
