@@ -110,32 +110,36 @@ def record(tmp, t0, n_systems, case_name="slosh", dt=None, extra=()):
     sim = Simulation(case, comm, os.path.join(tmp, "run"), quiet=True)
     ppe, scheme = sim.ppe, sim.scheme
     scheme.warmup(sim.parts)
-    state = {"k": 0, "on": False, "csr": None}
-    assemble, solve = ppe.assemble_blocks, ppe.solve
-
-    def recording_assemble(diag, offdiag):
-        if state["on"]:   # before PETSc renumbers the off-diagonal columns in place
-            first = comm.exscan(len(diag[0]) - 1) or 0
-            state["csr"] = merged_rows(diag, offdiag, first)
-        return assemble(diag, offdiag)
-
-    def recording_solve(rhs, guess=None):
-        sol, its = solve(rhs, guess)
-        if state["on"]:
-            a, c, v = state["csr"]
-            np.savez(os.path.join(tmp, f"t{t0:g}_{state['k']:03d}_r{comm.rank}.npz"), indptr=a, cols=c, vals=v, rhs=rhs)
-            state["k"] += 1
-        return sol, its
-
-    ppe.assemble_blocks, ppe.solve = recording_assemble, recording_solve
+    recorder = Recorder(comm, lambda k: os.path.join(tmp, f"t{t0:g}_{k:03d}_r{comm.rank}.npz"))
+    ppe.observers.append(recorder)
     n0 = int(round(t0 / case.time.dt))
     t, step = 0.0, 0
     while step < n0 + n_systems:
-        state["on"] = step >= n0
+        recorder.on = step >= n0
         sim.parts, _ = scheme.step(sim.parts, t, case.time.dt)
         step += 1
         t = step * case.time.dt
-    ppe.assemble_blocks, ppe.solve = assemble, solve
+    ppe.observers.remove(recorder)
+
+
+class Recorder:
+    """A PPE solver observer (``PPESolver.observers``) that saves each system while ``on``:
+    this rank's rows as global CSR (taken before PETSc renumbers the off-diagonal columns
+    in place) and the right-hand side, to ``path(k)`` for the k-th system."""
+
+    def __init__(self, comm, path):
+        self.comm, self.path, self.on, self.k, self.csr = comm, path, False, 0, None
+
+    def assembled(self, diag, offdiag):
+        if self.on:
+            first = self.comm.exscan(len(diag[0]) - 1) or 0
+            self.csr = merged_rows(diag, offdiag, first)
+
+    def solved(self, rhs, sol, its):
+        if self.on:
+            a, c, v = self.csr
+            np.savez(self.path(self.k), indptr=a, cols=c, vals=v, rhs=rhs)
+            self.k += 1
 
 
 def replay(tmp, t0, n_systems, repeat, configs=CONFIGS, reuse=10):

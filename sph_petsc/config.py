@@ -26,6 +26,47 @@ class ConfigError(ValueError):
         super().__init__(f"case key '{key}': {message}" if key else message)
 
 
+class Range(typing.NamedTuple):
+    """The values a number may take: ``lo`` / ``hi`` (None: unbounded), each end open or
+    closed; ``note`` follows the message (e.g. "(0 = off)").  Declared on the field
+    (:func:`ranged`), checked by :func:`check_ranges` and shown in docs/case-files.md."""
+    lo: typing.Optional[float] = None
+    hi: typing.Optional[float] = None
+    lo_open: bool = False
+    hi_open: bool = False
+    note: str = ""
+
+    def holds(self, v):
+        lo_ok = self.lo is None or (v > self.lo if self.lo_open else v >= self.lo)
+        hi_ok = self.hi is None or (v < self.hi if self.hi_open else v <= self.hi)
+        return lo_ok and hi_ok
+
+    def text(self):
+        if self.hi is None:
+            return f"{'>' if self.lo_open else '>='} {self.lo:g}"
+        return f"{'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}{')' if self.hi_open else ']'}"
+
+    def message(self, v):
+        what = f"must be {self.text()}" if self.hi is None else f"must lie in {self.text()}"
+        return f"{v} {what}" + (f" {self.note}" if self.note else "")
+
+
+def ranged(default, lo=None, hi=None, lo_open=False, hi_open=False, note=""):
+    """A field with a default and the :class:`Range` its value must lie in."""
+    return field(default=default, metadata={"range": Range(lo, hi, lo_open, hi_open, note)})
+
+
+def check_ranges(obj, prefix=""):
+    """Every declared :class:`Range` of ``obj`` and of its nested sections, in declaration
+    order; the first value outside its range is a :class:`ConfigError` naming the key."""
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        if dataclasses.is_dataclass(v):
+            check_ranges(v, f"{prefix}{f.name}.")
+        elif "range" in f.metadata and not f.metadata["range"].holds(v):
+            raise ConfigError(prefix + f.name, f.metadata["range"].message(v))
+
+
 @dataclass(frozen=True)
 class Particles:
     spacing: float                    # initial particle spacing dx [m]
@@ -70,17 +111,17 @@ class Fill:
 
 @dataclass(frozen=True)
 class Fluid:
-    density: float = 1000.0           # rho [kg/m^3]
-    viscosity: float = 1.0e-6         # kinematic nu [m^2/s]
-    gravity: float = 9.81             # g [m/s^2], acting along -z
+    density: float = ranged(1000.0, 0, lo_open=True)  # rho [kg/m^3]
+    viscosity: float = ranged(1.0e-6, 0)  # kinematic nu [m^2/s]
+    gravity: float = ranged(9.81, 0)  # g [m/s^2], acting along -z
 
 
 @dataclass(frozen=True)
 class Time:
     dt: typing.Union[float, Literal["auto"]]   # fixed time step [s], or auto (sph_petsc.timestep)
     t_end: float                      # end time [s]
-    output_interval: float = 0.1      # HDF5 snapshot interval [s]; 0 = none
-    cfl: float = 0.25                 # C of the step limits C h/|u|max and C sqrt(h/|f|); fixed dt: warn past C h/|u|max
+    output_interval: float = ranged(0.1, 0)  # HDF5 snapshot interval [s]; 0 = none
+    cfl: float = ranged(0.25, 0, 1, lo_open=True)  # C of the step limits C h/|u|max and C sqrt(h/|f|); fixed dt: warn past C h/|u|max
 
     @property
     def adaptive(self):
@@ -91,8 +132,8 @@ class Time:
 class Motion:
     type: Literal["none", "harmonic"] = "none"   # tank motion x_T = A sin(omega t), applied as the body force (A omega^2 sin(omega t), -g) in the tank frame
     axis: Literal["x", "y"] = "x"     # direction of the motion (y in 3D only)
-    amplitude: float = 0.0            # A of x_T = A sin(omega t) [m]
-    period: float = 1.0               # 2 pi / omega [s]
+    amplitude: float = ranged(0.0, 0)  # A of x_T = A sin(omega t) [m]
+    period: float = ranged(1.0, 0, lo_open=True)  # 2 pi / omega [s]
 
 
 @dataclass(frozen=True)
@@ -106,24 +147,24 @@ class Initial:
 class Physics:
     viscosity: bool = True            # laminar viscous term (Morris et al. 1997)
     wall_slip: Literal["no_slip", "free_slip"] = "no_slip"   # wall velocity in the viscous term (Adami et al. 2012), operators.wall_viscous_velocity
-    free_surface_threshold: float = 0.9   # surface if kernel sum < threshold * full-lattice value
-    free_surface_asymmetry: float = 0.2   # ... or if h |sum V grad W| > this
-    free_surface_asymmetry_density: float = 0.97   # ... and the kernel sum is below this * full-lattice value
-    wall_contact: float = 0.9         # contact guard radius / dx (0 = off), see operators.wall_contact
-    solid_gap: float = 0.25           # fluid kept this far (/ dx) from solid faces after the move (0 = off), boundary.keep_out_of_solids
-    fluid_contact: float = 0.8        # fluid-fluid collision radius / dx (0 = off), see operators.fluid_contact
-    restitution: float = 0.2          # restitution coefficient of the fluid-fluid collision
-    shifting: float = 2.0             # A of the particle shifting D = A h |u| dt (Lind et al. 2012); 0 = off
+    free_surface_threshold: float = ranged(0.9, 0, 1, True, True)  # surface if kernel sum < threshold * full-lattice value
+    free_surface_asymmetry: float = ranged(0.2, 0, lo_open=True)  # ... or if h |sum V grad W| > this
+    free_surface_asymmetry_density: float = ranged(0.97, 0, 2, lo_open=True)  # ... and the kernel sum is below this * full-lattice value
+    wall_contact: float = ranged(0.9, 0, 1, hi_open=True)  # contact guard radius / dx (0 = off), see operators.wall_contact
+    solid_gap: float = ranged(0.25, 0, 0.5)  # fluid kept this far (/ dx) from solid faces after the move (0 = off), boundary.keep_out_of_solids
+    fluid_contact: float = ranged(0.8, 0, 1, hi_open=True)  # fluid-fluid collision radius / dx (0 = off), see operators.fluid_contact
+    restitution: float = ranged(0.2, 0, 1)  # restitution coefficient of the fluid-fluid collision
+    shifting: float = ranged(2.0, 0, 100)  # A of the particle shifting D = A h |u| dt (Lind et al. 2012); 0 = off
     shifting_correction: bool = False  # Taylor-correct u and p of shifted particles (Lind et al. 2012, eq. 23)
     projection: Literal["consistent", "increment"] = "consistent"   # PPE form, see sph_petsc.scheme
-    density_relaxation_time: float = 0.05   # tau of the density relaxation in the PPE (Asai et al. 2012) [s]; 0 = off
-    density_relaxation_band: float = 0.01  # |1 - n/n0| below this is not relaxed
+    density_relaxation_time: float = ranged(0.05, 0, note="(0 = off)")  # tau of the density relaxation in the PPE (Asai et al. 2012) [s]; 0 = off
+    density_relaxation_band: float = ranged(0.01, 0, 1, hi_open=True)  # |1 - n/n0| below this is not relaxed
 
 
 @dataclass(frozen=True)
 class Solver:
-    rtol: float = 1.0e-8              # PPE relative residual tolerance (-ksp_rtol)
-    max_it: int = 500                 # PPE iteration limit (-ksp_max_it)
+    rtol: float = ranged(1.0e-8, 0, 1, True, True)  # PPE relative residual tolerance (-ksp_rtol)
+    max_it: int = ranged(500, 1)      # PPE iteration limit (-ksp_max_it)
     pc_reuse: typing.Union[int, Literal["auto"]] = "auto"   # reuse the preconditioner for up to this many steps (0 = rebuild each step); auto: 20 in 2D, 0 in 3D (Solver.reuse)
     initial_guess: Literal["zero", "previous"] = "previous"   # PPE initial guess: the last pressure extrapolated with its last rate, p_n + dt (p_n - p_{n-1}) / dt_{n-1} (scheme._guess), or zero
     petsc_options: dict = field(default_factory=dict)   # further PETSc defaults, e.g. {pc_hypre_boomeramg_strong_threshold: 0.5}
@@ -142,9 +183,9 @@ class Solver:
 @dataclass(frozen=True)
 class Output:
     snapshots: bool = True            # HDF5 snapshots at time.output_interval
-    elevation_interval: float = 0.01  # wall elevation CSV interval [s]
-    progress_interval: float = 2.0    # progress line every so many wall-clock seconds
-    checkpoint_interval: float = 1.0  # checkpoint every so many simulated seconds [s]; 0 = only at the end and on a signal
+    elevation_interval: float = ranged(0.01, 0, lo_open=True)  # wall elevation CSV interval [s]
+    progress_interval: float = ranged(2.0, 0, lo_open=True)  # progress line every so many wall-clock seconds
+    checkpoint_interval: float = ranged(1.0, 0, note="(0 = only at the end and on a signal)")  # checkpoint every so many simulated seconds [s]; 0 = only at the end and on a signal
 
 
 @dataclass(frozen=True)
@@ -198,7 +239,7 @@ class Structure:
 @dataclass(frozen=True)
 class Gauge:
     x: float                          # wave gauge position [m]
-    y: float = -1.0                   # 3D: y position; default mid-width
+    y: typing.Optional[float] = None  # 3D: y position [m]; default (null) mid-width
     name: str = ""                    # column name in probes.csv (eta_<name>)
 
 
@@ -212,7 +253,7 @@ class PressureProbe:
 class Probes:
     gauges: tuple[Gauge, ...] = ()    # wave gauges: free-surface elevation above still water (first height where the fluid fraction falls below 1/2)
     pressure: tuple[PressureProbe, ...] = ()   # pressure probes: Shepard interpolation of the fluid pressure
-    interval: float = 0.01            # probe CSV interval [s]; 0 = every step (the step times)
+    interval: float = ranged(0.01, 0, note="(0 = every step)")  # probe CSV interval [s]; 0 = every step (the step times)
     wall_gauges: tuple[float, ...] = ()   # x of the two wall-elevation gauges; default dx/2 and L - dx/2
 
 
@@ -250,22 +291,11 @@ class Case:
             raise ConfigError("fill.length", f"{self.fill.length} m must lie in [0, tank length {self.tank.size[0]} m]")
         if self.fill.length:
             _at_least_a_spacing("fill.length", self.fill.length, dx)
-        for name in ("density", "viscosity", "gravity"):
-            v = getattr(self.fluid, name)
-            if not (v > 0 if name == "density" else v >= 0):
-                raise ConfigError(f"fluid.{name}", f"{v} must be {'> 0' if name == 'density' else '>= 0'}")
+        check_ranges(self)   # every declared Range (ranged fields), in declaration order
         if not (self.time.adaptive or self.time.dt > 0):
             raise ConfigError("time.dt", f"{self.time.dt} must be > 0 or auto")
-        if not 0 < self.time.cfl <= 1:
-            raise ConfigError("time.cfl", f"{self.time.cfl} must lie in (0, 1]")
         if not self.time.t_end > 0:
             raise ConfigError("time.t_end", f"{self.time.t_end} must be > 0")
-        if not self.time.output_interval >= 0:
-            raise ConfigError("time.output_interval", f"{self.time.output_interval} must be >= 0")
-        if not self.motion.amplitude >= 0:
-            raise ConfigError("motion.amplitude", f"{self.motion.amplitude} must be >= 0")
-        if not self.motion.period > 0:
-            raise ConfigError("motion.period", f"{self.motion.period} must be > 0")
         if self.motion.type == "harmonic":
             if self.motion.axis == "y" and self.dim == 2:
                 raise ConfigError("motion.axis", "'y' needs dim 3")
@@ -274,38 +304,11 @@ class Case:
                 raise ConfigError("initial.amplitude", f"{self.initial.amplitude} must lie in (0, fill.depth)")
             if self.initial.mode < 1:
                 raise ConfigError("initial.mode", f"{self.initial.mode} must be >= 1")
-        if not 0 < self.physics.free_surface_threshold < 1:
-            raise ConfigError("physics.free_surface_threshold", f"{self.physics.free_surface_threshold} must lie in (0, 1)")
-        if not 0 < self.physics.free_surface_asymmetry_density <= 2:
-            raise ConfigError("physics.free_surface_asymmetry_density",
-                              f"{self.physics.free_surface_asymmetry_density} must lie in (0, 2]")
-        if not self.physics.free_surface_asymmetry > 0:
-            raise ConfigError("physics.free_surface_asymmetry", f"{self.physics.free_surface_asymmetry} must be > 0")
-        if not 0 <= self.physics.wall_contact < 1:
-            raise ConfigError("physics.wall_contact", f"{self.physics.wall_contact} must lie in [0, 1)")
-        if not 0 <= self.physics.solid_gap <= 0.5:
-            raise ConfigError("physics.solid_gap", f"{self.physics.solid_gap} must lie in [0, 0.5]")
-        if not 0 <= self.physics.fluid_contact < 1:
-            raise ConfigError("physics.fluid_contact", f"{self.physics.fluid_contact} must lie in [0, 1)")
-        if not 0 <= self.physics.restitution <= 1:
-            raise ConfigError("physics.restitution", f"{self.physics.restitution} must lie in [0, 1]")
-        if not 0 <= self.physics.shifting <= 100:
-            raise ConfigError("physics.shifting", f"{self.physics.shifting} must lie in [0, 100]")
-        if not self.physics.density_relaxation_time >= 0:
-            raise ConfigError("physics.density_relaxation_time",
-                              f"{self.physics.density_relaxation_time} must be >= 0 (0 = off)")
-        if not 0 <= self.physics.density_relaxation_band < 1:
-            raise ConfigError("physics.density_relaxation_band",
-                              f"{self.physics.density_relaxation_band} must lie in [0, 1)")
-        if not 0 < self.solver.rtol < 1:
-            raise ConfigError("solver.rtol", f"{self.solver.rtol} must lie in (0, 1)")
         if self.solver.initial_guess == "previous" and self.physics.projection == "increment":
             raise ConfigError("solver.initial_guess", "'previous' needs physics.projection: consistent "
                               "(the increment form solves for p', for which p_n is no guess); use 'zero'")
         if self.solver.pc_reuse != "auto" and self.solver.pc_reuse < 0:
             raise ConfigError("solver.pc_reuse", f"{self.solver.pc_reuse} must be >= 0")
-        if self.solver.max_it < 1:
-            raise ConfigError("solver.max_it", f"{self.solver.max_it} must be >= 1")
         for k, v in self.solver.petsc_options.items():
             if not isinstance(k, str) or k.startswith("-"):
                 raise ConfigError(f"solver.petsc_options.{k}", "option names are given without the leading '-'")
@@ -316,7 +319,7 @@ class Case:
         for k, g in enumerate(self.probes.gauges):
             if not 0 <= g.x <= self.tank.size[0]:
                 raise ConfigError(f"probes.gauges[{k}].x", f"{g.x} m lies outside the tank")
-            if self.dim == 3 and g.y != -1.0 and not 0 <= g.y <= self.tank.size[1]:
+            if self.dim == 3 and g.y is not None and not 0 <= g.y <= self.tank.size[1]:
                 raise ConfigError(f"probes.gauges[{k}].y", f"{g.y} m lies outside the tank")
         for k, pr in enumerate(self.probes.pressure):
             if len(pr.at) != self.dim:
@@ -327,15 +330,6 @@ class Case:
         wg = self.probes.wall_gauges
         if wg and (len(wg) != 2 or not all(0 <= v <= self.tank.size[0] for v in wg)):
             raise ConfigError("probes.wall_gauges", f"{list(wg)} must be two x positions inside the tank")
-        if not self.probes.interval >= 0:
-            raise ConfigError("probes.interval", f"{self.probes.interval} must be >= 0 (0 = every step)")
-        if not self.output.checkpoint_interval >= 0:
-            raise ConfigError("output.checkpoint_interval",
-                              f"{self.output.checkpoint_interval} must be >= 0 (0 = only at the end and on a signal)")
-        for name in ("elevation_interval", "progress_interval"):
-            v = getattr(self.output, name)
-            if not v > 0:
-                raise ConfigError(f"output.{name}", f"{v} must be > 0")
         return self
 
     @property
@@ -360,13 +354,20 @@ def _type_name(tp):
 def _coerce(value, tp, key):
     origin = typing.get_origin(tp)
     if origin is typing.Union:   # the first alternative that accepts the value
-        errors = []
+        wanted = []   # what each alternative expects, for one line: "expected a number or 'auto', got ..."
         for alt in typing.get_args(tp):
             try:
                 return _coerce(value, alt, key)
             except ConfigError as exc:
-                errors.append(str(exc).split(": ", 1)[-1])
-        raise ConfigError(key, " or ".join(errors))
+                if typing.get_origin(alt) is Literal:
+                    wanted.append(" or ".join(map(repr, typing.get_args(alt))))
+                else:
+                    wanted.append(str(exc).split(": ", 1)[-1].split(", got ")[0].removeprefix("expected "))
+        raise ConfigError(key, f"expected {' or '.join(wanted)}, got {value!r}")
+    if tp is type(None):
+        if value is not None:
+            raise ConfigError(key, f"expected null, got {value!r}")
+        return None
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             raise ConfigError(key, f"expected a mapping, got {value!r}")

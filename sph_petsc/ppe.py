@@ -276,6 +276,9 @@ class PPESolver:
 
     def __init__(self, comm, rtol=1e-8, max_it=500, petsc_options=None, pc_reuse=0, dim=None, n_particles=None):
         self.comm = comm
+        # objects told of each system: observer.assembled(diag, offdiag) before PETSc takes
+        # the blocks, observer.solved(rhs, solution, iterations) after the solve (bench/ppe_replay.py)
+        self.observers = []
         self.policy = ReusePolicy(pc_reuse)
         self.rows_assembled = 0      # global rows over all assembled systems (summary: rows per system)
         self.systems = 0
@@ -349,6 +352,8 @@ class PPESolver:
         keeps its coarse levels through a reset, and when two steps have the same row
         layout it fails with "Cannot change local size of Amat after use".
         """
+        for o in self.observers:
+            o.assembled(diag, offdiag)
         if self.pc_reuse == 0:
             self.ksp.destroy()
             self.ksp = self._new_ksp()
@@ -427,6 +432,8 @@ class PPESolver:
         if reason < 0:
             raise SolverError(f"PPE solve did not converge: {_REASONS.get(reason, reason)} after {its} iterations "
                               f"(residual {self.ksp.getResidualNorm():.3e})")
+        for o in self.observers:
+            o.solved(rhs, sol, its)
         return sol, its
 
     def describe(self):

@@ -97,7 +97,7 @@ class Gauges:
             pt = np.zeros((len(self.z), self.dim))
             pt[:, 0] = g.x
             if self.dim == 3:
-                pt[:, 1] = g.y if g.y != -1.0 else 0.5 * case.tank.size[1]
+                pt[:, 1] = g.y if g.y is not None else 0.5 * case.tank.size[1]
             pt[:, -1] = self.z
             lines.append(pt)
         self.lines = lines

@@ -235,3 +235,45 @@ def test_case_file_page_is_generated_from_the_dataclasses():
         assert hasattr(getattr(case, section), leaf), key
     with pytest.raises(ConfigError, match="nosuchkey"):
         load_case(os.path.join(CASES, "slosh.yaml"), ["physics.nosuchkey=1"])
+
+
+def _ranged_fields(cls=None, prefix=""):
+    """(dotted key, Range) of every field of the case that declares one."""
+    import dataclasses
+    import typing
+
+    from sph_petsc import config
+
+    cls = cls or config.Case
+    hints = typing.get_type_hints(cls)
+    out = []
+    for f in dataclasses.fields(cls):
+        if dataclasses.is_dataclass(hints[f.name]):
+            out += _ranged_fields(hints[f.name], prefix + f.name + ".")
+        elif "range" in f.metadata:
+            out.append((prefix + f.name, f.metadata["range"]))
+    return out
+
+
+def test_every_declared_range_is_enforced_at_both_ends():
+    """For each key with a config.Range: values just outside it are refused with the key
+    named, values at a closed end and just inside are accepted."""
+    from sph_petsc.config import ConfigError, load_case
+
+    fields = _ranged_fields()
+    assert len(fields) >= 20
+    base = os.path.join(CASES, "slosh.yaml")
+    for key, r in fields:
+        step = 1e-6 if isinstance(r.lo, float) or r.hi is not None else 1
+        bad = [r.lo - step if not r.lo_open else r.lo]
+        good = [r.lo + step if r.lo_open else r.lo]
+        if r.hi is not None:
+            bad.append(r.hi + step if not r.hi_open else r.hi)
+            good.append(r.hi - step if r.hi_open else r.hi)
+        integer = key == "solver.max_it"
+        for v in bad:
+            with pytest.raises(ConfigError) as exc:
+                load_case(base, [f"{key}={int(v) if integer else v}"])
+            assert exc.value.args and key in str(exc.value), (key, v, str(exc.value))
+        for v in good:
+            load_case(base, [f"{key}={int(v) if integer else v}"])

@@ -11,7 +11,7 @@ from sph_petsc.config import load_case
 from sph_petsc.geometry import linear_period
 from sph_petsc.output import read_snapshot
 from sph_petsc.simulation import Simulation
-from sph_petsc.analysis import first_period, hydrostatic_error
+from sph_petsc.analysis import first_period, hydrostatic_error, snapshots
 
 
 def run(comm, out, name, overrides):
@@ -38,10 +38,19 @@ def test_hydrostatic_2d(comm, shared_tmp):
 
 @pytest.mark.slow
 def test_hydrostatic_3d(comm, shared_tmp):
+    """The 3D box at rest after 0.2 s: the pressure is rho g (h - dx/2 - z), the still-water
+    column whose surface is at the centres of the top particles (p = 0 there), to 1e-6 of
+    rho g h; against rho g (h - z) that is the known O(dx) offset dx / 2h."""
     case, s = run(comm, shared_tmp, "hydrostatic_3d", [])
     assert s["status"] == "ok" and s["dim"] == 3
     assert s["n_fluid_final"] == s["n_fluid"] == 10 * 6 * 6
     assert s["max_speed"] < 0.01 * np.sqrt(9.81 * case.fill.depth)
+    if comm.Get_rank() == 0:
+        d = snapshots(shared_tmp)[-1]
+        assert abs(d["time"] - case.time.t_end) < 1e-9 and d["position"].shape[1] == 3
+        rho, g, h, dx = case.fluid.density, case.fluid.gravity, case.fill.depth, case.particles.spacing
+        assert hydrostatic_error(d, h - dx / 2, dx, rho, g)[0] < 1e-6
+        assert hydrostatic_error(d, h, dx, rho, g)[0] == pytest.approx(dx / (2 * h), rel=1e-3)
 
 
 @pytest.mark.slow

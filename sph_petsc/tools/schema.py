@@ -78,6 +78,8 @@ def _type_name(tp):
         return f"list of {_type_name(inner)}" if not dataclasses.is_dataclass(inner) else "list of mappings"
     if tp is dict:
         return "mapping"
+    if tp is type(None):
+        return "null"
     return getattr(tp, "__name__", str(tp))
 
 
@@ -88,6 +90,8 @@ def _default(f):
         v = f.default_factory()
     else:
         return "*required*"
+    if v is None:
+        return "`null`"
     if isinstance(v, bool):
         return f"`{str(v).lower()}`"
     if isinstance(v, str):
@@ -111,7 +115,11 @@ def rows(cls=config.Case, prefix=""):
             continue
         if f.name not in notes:
             raise ValueError(f"config.{cls.__name__}.{f.name} has no comment: document it where it is declared")
-        out.append((key, _type_name(tp), _default(f), notes[f.name]))
+        kind = _type_name(tp)
+        if "range" in f.metadata:   # config.Range: the values the key may take
+            r = f.metadata["range"]
+            kind += f" in {r.text()}" if r.hi is not None else f" {r.text()}"
+        out.append((key, kind, _default(f), notes[f.name]))
         if typing.get_origin(tp) is tuple and dataclasses.is_dataclass(typing.get_args(tp)[0]):
             out += rows(typing.get_args(tp)[0], key + "[].")
     return out
