@@ -43,7 +43,7 @@ import numpy as np
 from sph_petsc.runner import mpi_env, mpirun, run_case
 
 from bench.common import ROOT, write_results
-from sph_petsc.analysis import ensemble
+from sph_petsc.analysis import ensemble, window_max
 from sph_petsc.output import read_series
 
 SEED_PERIOD = 1.1363
@@ -107,14 +107,13 @@ def open_water(out):
     header, d = read_series(path)
     if "eta_x020" not in header:
         return None
-    k = (d[:, 0] >= WINDOW[0] - 1e-9) & (d[:, 0] <= WINDOW[1] + 1e-9)
-    return float(np.nanmax(d[k, header.index("eta_x020")]))
+    return window_max(d[:, 0], d[:, header.index("eta_x020")], WINDOW)
 
 
 def measures(out):
     d = elevation(out)
     k = (d[:, 0] >= WINDOW[0] - 1e-9) & (d[:, 0] <= WINDOW[1] + 1e-9)
-    left, right = float(np.nanmax(d[k, 1])), float(np.nanmax(d[k, 2]))
+    left, right = window_max(d[:, 0], d[:, 1], WINDOW), window_max(d[:, 0], d[:, 2], WINDOW)
     over = float(np.mean((d[k, 1] > ARM_TOP) | (d[k, 2] > ARM_TOP)))
     return {"rise_left": left, "rise_right": right, "rise_both": max(left, right), "over_arm_fraction": over,
             "rise_x020": open_water(out)}

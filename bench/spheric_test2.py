@@ -32,6 +32,7 @@ import numpy as np
 
 from sph_petsc.plot import load_run
 from bench.common import ROOT
+from sph_petsc.analysis import record_error
 
 EXP = os.path.join(ROOT, "bench", "data", "spheric_test2_kleefsman2005_exp.csv")
 DEPTH = 0.55          # the benchmark's initial water height [m]: the RMS reference
@@ -96,8 +97,7 @@ def measure(run, exp):
                 row[f"{g}_rms_{a:g}_{b:g}"] = float("nan")
                 continue
             m = (exp["t"] >= a) & (exp["t"] <= b)
-            mine = np.interp(exp["t"][m], sim["t"], sim[g])
-            row[f"{g}_rms_{a:g}_{b:g}"] = float(100 * np.sqrt(np.mean((mine - exp[g][m]) ** 2)) / DEPTH)
+            row[f"{g}_rms_{a:g}_{b:g}"] = 100 * record_error(exp["t"][m], exp[g][m], sim["t"], sim[g]) / DEPTH
     for g in ("H1", "H2"):
         row[f"{g}_arrival"] = arrival(sim["t"], sim[g])
         row[f"{g}_arrival_exp"] = arrival(exp["t"], exp[g])

@@ -77,6 +77,9 @@ class Study:
     columns: list
     overrides: Callable[[argparse.Namespace], list] = lambda args: []
     options: list = field(default_factory=list)     # (flags, argparse keyword arguments)
+    # measure(run_dir, args): further numbers of a run from its directory (sph_petsc.analysis),
+    # merged into its summary before the directory is removed
+    measure: Callable[[str, argparse.Namespace], dict] = lambda run_dir, args: {}
     repeats: int = 1
     footer: Callable[[dict, argparse.Namespace], list] = lambda medians, args: []
 
@@ -100,8 +103,10 @@ class Study:
         with tempfile.TemporaryDirectory() as tmp:
             for k in range(args.repeat):
                 for i, v in enumerate(variants):
-                    s = run_case(args.case, os.path.join(tmp, f"{i}_{k}"), common + list(v.overrides), v.ranks,
-                                 list(v.args))
+                    out = os.path.join(tmp, f"{i}_{k}")
+                    s = run_case(args.case, out, common + list(v.overrides), v.ranks, list(v.args))
+                    if s.get("status") == "ok":
+                        s.update(self.measure(out, args))
                     runs[v.label].append(s)
                     print(f"{v.label}: {s['status'][:60]}, {s['wall_seconds']:.1f} s", flush=True)
         return runs
