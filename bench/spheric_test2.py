@@ -32,13 +32,15 @@ import numpy as np
 
 from sph_petsc.plot import load_run
 from bench.common import ROOT
-from sph_petsc.analysis import record_error
+from sph_petsc.analysis import bin_means, first_impact, record_error, sensor_record
 
 EXP = os.path.join(ROOT, "bench", "data", "spheric_test2_kleefsman2005_exp.csv")
 DEPTH = 0.55          # the benchmark's initial water height [m]: the RMS reference
 ARRIVAL = 0.01        # water height that counts as arrival at a gauge [m]
 GAUGES = ("H1", "H2", "H3", "H4")
 SENSORS = tuple(f"P{k}" for k in range(1, 9))
+IMPACT_THRESHOLD = 500.0   # [Pa]: arrival at a pressure sensor, well above the experiment's +-90 Pa offset noise
+IMPACT_WINDOW = 0.1        # [s]: the first impact's impulse, from arrival over the peak and its decay
 
 
 def experiment():
@@ -106,7 +108,28 @@ def measure(run, exp):
     row["P1_peak_ratio"] = row["P1_peak"] / row["P1_peak_exp"]
     row["P1_peak_10ms"] = running_mean_peak(sim["t"], sim["P1"])
     row["P1_peak_10ms_exp"] = running_mean_peak(exp["t"], exp["P1"])
+    row.update(wall_sensor_loads(run, summary, exp))
     return row, sim
+
+
+def wall_sensor_loads(run, summary, exp):
+    """P1 as the experiment measures it (a wall sensor, cases/dam_break_3d.yaml's
+    probes.wall_sensors): the peak in 0-1 s of its record sampled at the sensor's rate
+    (bin means), and the arrival and impulse of the first impact (IMPACT_WINDOW seconds
+    from where p first exceeds IMPACT_THRESHOLD, sph_petsc.analysis.first_impact), against
+    the experiment's 1 kHz record.  Empty for a run without sensors.csv."""
+    if not os.path.exists(os.path.join(run, "sensors.csv")):
+        return {}
+    rec = sensor_record(run)
+    rate = {s["name"]: s["rate"] for s in summary["config"]["probes"]["wall_sensors"]}["P1"]
+    ts, ps = bin_means(rec["t"], rec["p_P1"], rate) if rate > 0 else (rec["t"], rec["p_P1"])
+    k = ts <= 1.0
+    out = {"P1_sensor_peak": float(ps[k].max()), "P1_sensor_peak_t": float(ts[k][np.argmax(ps[k])])}
+    out["P1_sensor_peak_ratio"] = out["P1_sensor_peak"] / float(exp["P1"][exp["t"] <= 1.0].max())
+    out["P1_arrival"], out["P1_impulse"] = first_impact(ts, ps, IMPACT_THRESHOLD, IMPACT_WINDOW)
+    out["P1_arrival_exp"], out["P1_impulse_exp"] = first_impact(exp["t"], exp["P1"], IMPACT_THRESHOLD, IMPACT_WINDOW)
+    out["P1_impulse_ratio"] = out["P1_impulse"] / out["P1_impulse_exp"]
+    return out
 
 
 def figure(results, exp, path):
@@ -153,6 +176,17 @@ def table(rows):
             f" | {r['P1_peak_ratio']:.2f} | {r['P1_peak_10ms'] / 1e3:.2f} ({r['P1_peak_10ms_exp'] / 1e3:.2f})"
             f" | {r['H1_arrival']:.3f} ({r['H1_arrival_exp']:.3f}) | "
             f"{r['H2_arrival']:.3f} ({r['H2_arrival_exp']:.3f}) |")
+    sensed = [r for r in rows if "P1_sensor_peak" in r]
+    if sensed:
+        out += ["", f"P1 as a wall sensor (9 mm disc on the box face, record sampled at 1 kHz); impulse over "
+                f"{IMPACT_WINDOW:g} s from arrival (p > {IMPACT_THRESHOLD:g} Pa):", "",
+                "| dx [cm] | peak [kPa] (exp.) | peak ratio | peak time [s] | arrival [s] (exp.) | "
+                "impulse [Pa s] (exp.) | impulse ratio |", "|---|---|---|---|---|---|---|"]
+        for r in sensed:
+            out.append(f"| {100 * r['dx']:.3g} | {r['P1_sensor_peak'] / 1e3:.2f} ({r['P1_peak_exp'] / 1e3:.2f}) | "
+                       f"{r['P1_sensor_peak_ratio']:.2f} | {r['P1_sensor_peak_t']:.3f} | {r['P1_arrival']:.3f} "
+                       f"({r['P1_arrival_exp']:.3f}) | {r['P1_impulse']:.0f} ({r['P1_impulse_exp']:.0f}) | "
+                       f"{r['P1_impulse_ratio']:.2f} |")
     return "\n".join(out) + "\n"
 
 

@@ -46,6 +46,16 @@ probes:
     - {name: P6, at: [2.4565, 0.5, 0.161]}
     - {name: P7, at: [2.4965, 0.5, 0.161]}
     - {name: P8, at: [2.5365, 0.5, 0.161]}
+  wall_sensors:            # P1-P8 as the experiment measures: the pressure on the face over the sensor's
+    # membrane (about 9 mm across, spheric_test2_geometry.json), sampled at 1 kHz (the data's rate)
+    - {name: P1, at: [2.3955, 0.5, 0.021], normal: "-x", diameter: 0.009, rate: 1000}
+    - {name: P2, at: [2.3955, 0.5, 0.061], normal: "-x", diameter: 0.009, rate: 1000}
+    - {name: P3, at: [2.3955, 0.5, 0.101], normal: "-x", diameter: 0.009, rate: 1000}
+    - {name: P4, at: [2.3955, 0.5, 0.141], normal: "-x", diameter: 0.009, rate: 1000}
+    - {name: P5, at: [2.4165, 0.5, 0.161], normal: "+z", diameter: 0.009, rate: 1000}
+    - {name: P6, at: [2.4565, 0.5, 0.161], normal: "+z", diameter: 0.009, rate: 1000}
+    - {name: P7, at: [2.4965, 0.5, 0.161], normal: "+z", diameter: 0.009, rate: 1000}
+    - {name: P8, at: [2.5365, 0.5, 0.161], normal: "+z", diameter: 0.009, rate: 1000}
 output:
   elevation_interval: 0.01
 solver:

@@ -8,6 +8,8 @@ p = rho g (h - z)), :func:`velocity_noise` (particle-scale velocity noise),
 :func:`first_period` and :func:`extract` (sloshing periods and damping from a record),
 :func:`front_record` and :func:`record_error` (a dam-break front against an experiment's
 points, :func:`reference_points`), :func:`window_max`.
+Wall pressure sensors: :func:`sensor_record`, :func:`bin_means` (the record of a sensor
+sampling at a given rate), :func:`impacts` (peak and impulse of each impact), :func:`first_impact` (arrival and impulse).
 Over runs: :func:`median_run`, :func:`phase_row`, :func:`median_shares`, :func:`ensemble`.
 """
 
@@ -120,6 +122,79 @@ def record_error(t_ref, y_ref, t, y, delay=0.0):
     (t_ref <= t[-1] + delay): the simulation delayed by ``delay`` against the experiment."""
     m = t_ref <= t[-1] + delay + 1e-9
     return float(np.sqrt(np.mean((np.interp(t_ref[m] - delay, t, y) - y_ref[m]) ** 2)))
+
+
+# -- wall pressure sensors -----------------------------------------------------------
+def sensor_record(run_dir):
+    """{column: values} of the run's sensors.csv: ``t`` and ``p_<name>``, every step."""
+    header, data = read_series(os.path.join(run_dir, "sensors.csv"))
+    return {"t": data[:, 0], **{name: data[:, k] for k, name in enumerate(header) if k > 0}}
+
+
+def bin_means(t, p, rate, t0=0.0):
+    """The record a sensor sampling at ``rate`` [Hz] gives: the mean of p over each bin
+    [t0 + k/rate, t0 + (k+1)/rate) that the record covers whole, with p linear between
+    its samples (exact for a piecewise-linear record, whatever the steps).  Returns
+    (bin centres, means)."""
+    t, p = np.asarray(t, float), np.asarray(p, float)
+    width = 1.0 / rate
+    n = int(np.floor((t[-1] - t0) / width + 1e-9))
+    edges = t0 + width * np.arange(n + 1)
+    edges = edges[edges >= t[0] - 1e-12]
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))])   # int_t[0]^t_k p dt
+
+    def integral(at):   # of the piecewise-linear p from t[0] to ``at``
+        k = np.clip(np.searchsorted(t, at, side="right") - 1, 0, len(t) - 2)
+        frac = at - t[k]
+        slope = (p[k + 1] - p[k]) / np.where(t[k + 1] > t[k], t[k + 1] - t[k], 1.0)
+        return cum[k] + frac * (p[k] + 0.5 * slope * frac)
+    if len(edges) < 2:
+        return np.zeros(0), np.zeros(0)
+    return 0.5 * (edges[1:] + edges[:-1]), np.diff(integral(edges)) / width
+
+
+def impacts(t, p, threshold):
+    """The impacts of a pressure record: each maximal interval where p > ``threshold``, as
+    a dict of its start and end (the crossings, linearly interpolated), peak, time of the
+    peak and impulse int p dt over the interval (trapezoidal, the crossings included)."""
+    t, p = np.asarray(t, float), np.asarray(p, float)
+    above = p > threshold
+    out = []
+    k = 0
+    while k < len(t):
+        if not above[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < len(t) and above[j + 1]:
+            j += 1
+
+        def cross(a, b):   # where p crosses the threshold between samples a and b
+            return t[a] + (threshold - p[a]) * (t[b] - t[a]) / (p[b] - p[a])
+        ts = [cross(k - 1, k)] if k > 0 else []
+        te = [cross(j, j + 1)] if j + 1 < len(t) else []
+        tt = np.concatenate([ts, t[k:j + 1], te])
+        pp = np.concatenate([[threshold] * len(ts), p[k:j + 1], [threshold] * len(te)])
+        m = k + int(np.argmax(p[k:j + 1]))
+        out.append({"t_start": float(tt[0]), "t_end": float(tt[-1]), "peak": float(p[m]), "t_peak": float(t[m]),
+                    "impulse": float(np.sum(0.5 * (pp[1:] + pp[:-1]) * np.diff(tt)))})
+        k = j + 1
+    return out
+
+
+def first_impact(t, p, threshold, window):
+    """(arrival, impulse) of a record's first impact: the arrival is where p first rises
+    above ``threshold`` (interpolated), the impulse int p dt over ``window`` seconds from
+    it (trapezoidal, p linear between samples), each record from its own arrival, so that
+    a late arrival and a wrong load are told apart.  (nan, nan) if p never rises above."""
+    t, p = np.asarray(t, float), np.asarray(p, float)
+    above = np.nonzero(p > threshold)[0]
+    if not len(above):
+        return float("nan"), float("nan")
+    k = above[0]
+    t_a = t[k] if k == 0 else t[k - 1] + (threshold - p[k - 1]) * (t[k] - t[k - 1]) / (p[k] - p[k - 1])
+    grid = np.linspace(t_a, min(t_a + window, t[-1]), 2001)
+    return float(t_a), float(np.trapz(np.interp(grid, t, p), grid))
 
 
 # -- over runs -----------------------------------------------------------------------

@@ -63,6 +63,9 @@ def check_ranges(obj, prefix=""):
         v = getattr(obj, f.name)
         if dataclasses.is_dataclass(v):
             check_ranges(v, f"{prefix}{f.name}.")
+        elif isinstance(v, tuple) and v and dataclasses.is_dataclass(v[0]):   # a list of sections
+            for k, item in enumerate(v):
+                check_ranges(item, f"{prefix}{f.name}[{k}].")
         elif "range" in f.metadata and not f.metadata["range"].holds(v):
             raise ConfigError(prefix + f.name, f.metadata["range"].message(v))
 
@@ -250,11 +253,21 @@ class PressureProbe:
 
 
 @dataclass(frozen=True)
+class WallSensor:
+    name: str                         # column name in sensors.csv (p_<name>)
+    at: tuple[float, ...]             # the sensor's centre on a wall or structure face [x, (y,) z] [m]
+    normal: Literal["+x", "-x", "+y", "-y", "+z", "-z"]   # the face's normal, pointing into the fluid
+    diameter: float = ranged(0.0, 0)  # sensing disc (3D) or segment (2D) on the face [m]; 0 = a point
+    rate: float = ranged(0.0, 0, note="(0 = the record as computed)")  # the experiment's sampling rate [Hz]: the sampled record is the bin means at this rate (sph_petsc.analysis.bin_means)
+
+
+@dataclass(frozen=True)
 class Probes:
     gauges: tuple[Gauge, ...] = ()    # wave gauges: free-surface elevation above still water (first height where the fluid fraction falls below 1/2)
     pressure: tuple[PressureProbe, ...] = ()   # pressure probes: Shepard interpolation of the fluid pressure
     interval: float = ranged(0.01, 0, note="(0 = every step)")  # probe CSV interval [s]; 0 = every step (the step times)
     wall_gauges: tuple[float, ...] = ()   # x of the two wall-elevation gauges; default dx/2 and L - dx/2
+    wall_sensors: tuple[WallSensor, ...] = ()   # wall pressure sensors: the area mean of the pressure on a face (probes.WallSensors), every step in sensors.csv
 
 
 @dataclass(frozen=True)
@@ -327,6 +340,18 @@ class Case:
             for d, c in enumerate(pr.at):
                 if not 0 <= c <= self.tank.size[d]:
                     raise ConfigError(f"probes.pressure[{k}].at[{d}]", f"{c} m lies outside the tank [0, {self.tank.size[d]}]")
+        names = [s.name for s in self.probes.wall_sensors]
+        for k, ws in enumerate(self.probes.wall_sensors):
+            key = f"probes.wall_sensors[{k}]"
+            if not ws.name or names.index(ws.name) != k:
+                raise ConfigError(f"{key}.name", f"'{ws.name}' must be a name of its own (it heads a column)")
+            if len(ws.at) != self.dim:
+                raise ConfigError(f"{key}.at", f"needs {self.dim} coordinates, got {len(ws.at)}")
+            for d, c in enumerate(ws.at):
+                if not 0 <= c <= self.tank.size[d]:
+                    raise ConfigError(f"{key}.at[{d}]", f"{c} m lies outside the tank [0, {self.tank.size[d]}]")
+            if ws.normal[1] == "y" and self.dim == 2:
+                raise ConfigError(f"{key}.normal", f"'{ws.normal}' needs dim 3 (2D faces are x or z)")
         wg = self.probes.wall_gauges
         if wg and (len(wg) != 2 or not all(0 <= v <= self.tank.size[0] for v in wg)):
             raise ConfigError("probes.wall_gauges", f"{list(wg)} must be two x positions inside the tank")

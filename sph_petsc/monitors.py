@@ -8,6 +8,9 @@ A monitor has four hooks, each collective where it writes:
 * ``state()``: what it adds to a checkpoint's ``state`` to continue from it;
 * ``close(sim, rs)``: at the end of the segment, also after a collective error.
 
+``Outputs`` (wall elevation, probes, snapshots), ``Sensors`` (wall pressure sensors, every
+step), ``Checkpoints`` and ``Progress``.
+
 A monitor keeps what it needs from a checkpoint itself (``Outputs`` its clock, snapshot
 list and CSV lengths), and the time loop's own counters live in
 :class:`sph_petsc.runstate.RunState`.
@@ -103,6 +106,33 @@ class Outputs(Monitor):
         self.elev.close()
         if self.probes:
             self.probes.close()
+
+
+class Sensors(Monitor):
+    """The wall pressure sensors (:class:`sph_petsc.probes.WallSensors`) after every step,
+    in ``sensors.csv`` (time, p_<name>...); the body force is that of the step's end."""
+
+    def __init__(self, sim, st=None):
+        self.csv = TimeSeriesCSV(sim.comm, os.path.join(sim.out_dir, "sensors.csv"), sim.sensors.names,
+                                 resume_at=(st or {}).get("sensors_csv_bytes"))
+        self.fresh = st is None
+
+    def start(self, sim, rs):
+        if self.fresh:
+            self.write(sim, rs)
+
+    def step(self, sim, rs, stats):
+        self.write(sim, rs)
+
+    def write(self, sim, rs):
+        with sim.phases("output"):
+            self.csv.add(rs.t, *sim.sensors.measure(sim.comm, sim.parts, sim.scheme.body_force(rs.t)))
+
+    def state(self):
+        return {"sensors_csv_bytes": self.csv.tell()}
+
+    def close(self, sim, rs):
+        self.csv.close()
 
 
 class Checkpoints(Monitor):

@@ -207,3 +207,107 @@ def surge_front(x, dx, min_depth=2):
     if len(deep) == 0:
         return float("nan")
     return float((deep[:, 0].max() + 1) * dx)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _face_sums(points, x, p, rho_f, h, alpha):
+    """For each point s: sum_j W_sj and sum_j W_sj (p_j + rho f . (x_s - x_j)) over the
+    particles given (the fluid near the sensor)."""
+    dim = x.shape[1]
+    s0 = np.zeros(points.shape[0])
+    s1 = np.zeros(points.shape[0])
+    support2 = 4.0 * h * h
+    for k in range(points.shape[0]):
+        for j in range(x.shape[0]):
+            r2 = 0.0
+            lift = 0.0
+            for d in range(dim):
+                t = points[k, d] - x[j, d]
+                r2 += t * t
+                lift += rho_f[d] * t
+            if r2 < support2:
+                wk = w(np.sqrt(r2), h, alpha)
+                s0[k] += wk
+                s1[k] += wk * (p[j] + lift)
+    return s0, s1
+
+
+def sensor_points(at, normal, diameter, dx):
+    """Sample points of a sensor on its face: its centre for a point sensor; else the
+    centres of equal pieces (at most dx/4 long) of the segment (2D), or of the cells (at
+    most dx/4 wide) of a square grid that lie in the disc (3D), all in the face's plane."""
+    at = np.asarray(at, dtype=float)
+    dim = len(at)
+    if diameter <= 0:
+        return at[None, :]
+    axis = "xyz".index(normal[1]) if dim == 3 else "xz".index(normal[1])
+    tangents = [d for d in range(dim) if d != axis]
+    n = max(int(np.ceil(diameter / (0.25 * dx))), 1)
+    c = (np.arange(n) + 0.5) / n * diameter - 0.5 * diameter
+    if dim == 2:
+        pts = np.tile(at, (n, 1))
+        pts[:, tangents[0]] += c
+        return pts
+    a, b = np.meshgrid(c, c, indexing="ij")
+    inside = a ** 2 + b ** 2 <= (0.5 * diameter) ** 2
+    pts = np.tile(at, (int(inside.sum()), 1))
+    pts[:, tangents[0]] += a[inside]
+    pts[:, tangents[1]] += b[inside]
+    return pts if len(pts) else at[None, :]
+
+
+class WallSensors:
+    """Wall pressure sensors as experiments measure: the area mean of the pressure on a face.
+
+    A sensor is a disc (3D) or a segment (2D) of given diameter centred at a point of a
+    wall or structure face (``probes.wall_sensors``).  The pressure at a point s of the
+    face is the fluid's pressure extrapolated to it with the body force, as Adami, Hu &
+    Adams (2012, eq. 27) set the pressure of wall particles:
+
+        p(s) = sum_f W_sf (p_f + rho f . (x_s - x_f)) / sum_f W_sf
+
+    over the fluid within the kernel support of s, with f the body force of the tank frame
+    (gravity and the tank's acceleration; the walls are at rest in that frame).  It is the
+    Shepard mean of the fluid pressure corrected by the hydrostatic difference of height,
+    so it is exact for a pressure field with grad p = rho f (still water in a tank at rest
+    or uniformly accelerated: ``tests/test_sensors.py``), where the Shepard mean alone
+    (``probes.pressure``) reads the pressure about a kernel radius inside the fluid.  A
+    point of the face with no fluid in its support is dry and reads 0 (ambient).  The
+    sensor's value is the mean of its points' values, each standing for an equal piece of
+    its area (:func:`sensor_points`).  The fluid-side sums are reduced over the ranks, so
+    any rank count gives the same value.
+    """
+
+    def __init__(self, case):
+        from .kernels import normalisation
+
+        self.sensors = case.probes.wall_sensors
+        self.names = [f"p_{s.name}" for s in self.sensors]
+        pc = case.particles
+        self.h, self.rho = pc.h, case.fluid.density
+        self.alpha = normalisation(case.dim, self.h)
+        self.points = [sensor_points(s.at, s.normal, s.diameter, pc.spacing) for s in self.sensors]
+        self.lo = [pts.min(axis=0) - 2 * self.h for pts in self.points]
+        self.hi = [pts.max(axis=0) + 2 * self.h for pts in self.points]
+
+    def measure(self, comm, parts, force):
+        """The sensors' pressures [Pa] at the current state (collective)."""
+        n = parts.n_owned
+        fluid = parts.kind[:n] == FLUID
+        x, p = parts.x[:n][fluid], parts.p[:n][fluid]
+        rho_f = self.rho * np.asarray(force, dtype=float)
+        local = []
+        for pts, lo, hi in zip(self.points, self.lo, self.hi):
+            near = np.all((x > lo) & (x < hi), axis=1)
+            local += list(_face_sums(pts, np.ascontiguousarray(x[near]), np.ascontiguousarray(p[near]), rho_f,
+                                     self.h, self.alpha))
+        sums = np.concatenate(local) if local else np.zeros(0)
+        total = np.empty_like(sums)
+        comm.Allreduce(sums, total, op=MPI.SUM)
+        out, at = [], 0
+        for pts in self.points:
+            m = len(pts)
+            s0, s1 = total[at:at + m], total[at + m:at + 2 * m]
+            at += 2 * m
+            out.append(float(np.mean(np.where(s0 > 0, s1 / np.where(s0 > 0, s0, 1.0), 0.0))))
+        return out

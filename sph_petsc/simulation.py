@@ -18,11 +18,11 @@ from .checkpoint import Checkpoint
 from .decomposition import MigrationError, SlabDecomposition
 from .kernels import SUPPORT
 from .particles import FLUID
-from .monitors import Checkpoints, Outputs, Progress
+from .monitors import Checkpoints, Outputs, Progress, Sensors
 from .output import write_summary
 from .particles import Particles
 from .ppe import PPESolver, SolverError
-from .probes import Gauges, WallElevation
+from .probes import Gauges, WallElevation, WallSensors
 from .scheme import SMACScheme
 from .runstate import RunState
 from .timestep import stable_dt
@@ -126,6 +126,7 @@ class Simulation:
         self.max_rank_owned = comm.allreduce(self.parts.n_owned, op=MPI.MAX)   # no rank holds the whole case
         self.elevation = WallElevation(case)
         self.gauges = Gauges(case) if case.probes.gauges or case.probes.pressure else None
+        self.sensors = WallSensors(case) if case.probes.wall_sensors else None
         # the tank's inner box; open at the top, where 10 tank heights count as leaving it
         size = np.array(case.tank.size, dtype=float)
         self.box_lo = np.zeros(case.dim)
@@ -253,7 +254,8 @@ class Simulation:
         case, comm, ck = self.case, self.comm, self.resume
         st = ck.state if ck else None
         self.outputs = Outputs(self, st)
-        self.monitors = [self.outputs, Checkpoints(self, st, rs.t)] + ([] if self.quiet else [Progress(self)])
+        self.monitors = [self.outputs] + ([Sensors(self, st)] if self.sensors else []) + \
+            [Checkpoints(self, st, rs.t)] + ([] if self.quiet else [Progress(self)])
         from . import version
 
         tc = case.time

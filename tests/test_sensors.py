@@ -1,0 +1,139 @@
+"""Wall pressure sensors (probes.WallSensors) against hydrostatics at rest and under a
+uniform acceleration, their sampled record and impacts (analysis), and a run that writes
+sensors.csv."""
+
+import os
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from conftest import CASES, run_cli
+from sph_petsc import analysis as an
+from sph_petsc.config import ConfigError, load_case
+from sph_petsc.particles import FLUID, WALL, Particles
+from sph_petsc.probes import WallSensors, sensor_points
+
+DX = 0.01
+RHO, G = 1000.0, 9.81
+
+
+def tank_state(case, pressure):
+    """The case's fluid lattice (fluid only, as one rank holds it) with ``pressure(x)``."""
+    L, H = case.tank.size[0], case.fill.depth
+    ax = (np.arange(int(round(L / DX))) + 0.5) * DX
+    az = (np.arange(int(round(H / DX))) + 0.5) * DX
+    x = np.stack(np.meshgrid(ax, az, indexing="ij"), -1).reshape(-1, 2)
+    wall = np.array([[0.5 * L, -0.5 * DX]])   # a wall particle: never read
+    x = np.vstack([x, wall])
+    kind = np.array([FLUID] * (len(x) - 1) + [WALL], dtype=np.int8)
+    p = pressure(x)
+    p[-1] = 1e9
+    return Particles(x, np.zeros_like(x), p, kind, np.arange(len(x)))
+
+
+def sensors_case(sensors):
+    return load_case(os.path.join(CASES, "hydrostatic.yaml"), [f"probes.wall_sensors={sensors}"])
+
+
+SENSORS = ("[{name: bottom, at: [0.4, 0.0], normal: '+z', diameter: 0.03},"
+           " {name: left, at: [0.0, 0.12], normal: '+x', diameter: 0.02},"
+           " {name: right_point, at: [0.8, 0.05], normal: '-x'},"
+           " {name: dry, at: [0.0, 0.38], normal: '+x', diameter: 0.01}]")
+
+
+def test_still_water_sensors_read_rho_g_d_at_their_depth():
+    case = sensors_case(SENSORS)
+    h_eff = case.fill.depth - DX / 2   # p = 0 at the centres of the top particles
+    parts = tank_state(case, lambda x: RHO * G * (h_eff - x[:, 1]))
+    got = WallSensors(case).measure(MPI.COMM_SELF, parts, np.array([0.0, -G]))
+    want = [RHO * G * h_eff, RHO * G * (h_eff - 0.12), RHO * G * (h_eff - 0.05), 0.0]
+    assert got == pytest.approx(want, rel=1e-9, abs=1e-6)
+
+
+def test_an_accelerated_tank_sensor_reads_the_accelerated_hydrostatic_load():
+    """Under f = (-a, -g) (the tank accelerating at +a), grad p = rho f: the sensors on the
+    walls read p0 + rho f . (x_s - x0), the left (trailing) wall more than the right."""
+    case = sensors_case(SENSORS)
+    a = 2.0
+    f = np.array([-a, -G])
+    x0, p0 = np.array([0.4, 0.2]), 500.0
+    parts = tank_state(case, lambda x: p0 + RHO * (x - x0) @ f)
+    got = WallSensors(case).measure(MPI.COMM_SELF, parts, f)
+    want = [p0 + RHO * (np.array(s.at) - x0) @ f for s in case.probes.wall_sensors[:3]]
+    assert got[:3] == pytest.approx(want, rel=1e-9)
+    assert got[1] - got[2] > 0.9 * RHO * a * case.tank.size[0] - RHO * G * 0.07   # left minus right
+
+
+def test_sensor_points_cover_the_segment_and_the_disc():
+    seg = sensor_points((0.0, 0.1), "+x", 0.02, DX)
+    assert np.all(seg[:, 0] == 0.0) and seg[:, 1].min() > 0.09 and seg[:, 1].max() < 0.11
+    assert seg[:, 1].mean() == pytest.approx(0.1) and len(seg) == 8
+    disc = sensor_points((0.3, 0.1, 0.0), "+z", 0.02, DX)
+    r = np.hypot(disc[:, 0] - 0.3, disc[:, 1] - 0.1)
+    assert np.all(disc[:, 2] == 0.0) and r.max() <= 0.01 and len(disc) > 30
+    assert disc[:, :2].mean(axis=0) == pytest.approx([0.3, 0.1])
+    assert sensor_points((0.1, 0.2), "-z", 0.0, DX).tolist() == [[0.1, 0.2]]
+
+
+@pytest.mark.parametrize("bad, key", [
+    ("[{name: a, at: [0.1], normal: '+z'}]", "probes.wall_sensors[0].at"),
+    ("[{name: a, at: [0.1, 0.0], normal: '+y'}]", "probes.wall_sensors[0].normal"),
+    ("[{name: a, at: [0.1, 0.0], normal: '+z'}, {name: a, at: [0.1, 0.0], normal: '+z'}]",
+     "probes.wall_sensors[1].name"),
+    ("[{name: a, at: [0.1, 0.0], normal: '+z', diameter: -1}]", "probes.wall_sensors[0].diameter"),
+    ("[{name: a, at: [0.9, 0.0], normal: '+z'}]", "probes.wall_sensors[0].at[0]"),
+])
+def test_bad_sensors_are_refused_naming_the_key(bad, key):
+    with pytest.raises(ConfigError) as exc:
+        sensors_case(bad)
+    assert key in str(exc.value)
+
+
+def test_bin_means_are_exact_for_a_piecewise_linear_record():
+    t = np.array([0.0, 0.0003, 0.001, 0.0013, 0.002, 0.003])   # uneven steps
+    p = 1000.0 * t + 5.0                                       # linear: bin mean = value at the centre
+    centres, means = an.bin_means(t, p, rate=1000.0)
+    assert centres == pytest.approx([0.0005, 0.0015, 0.0025])
+    assert means == pytest.approx(1000.0 * centres + 5.0)
+    spike = np.array([0.0, 0.0, 10.0, 0.0, 0.0])               # a one-sample spike of 10, 1 ms wide at the base
+    ts = np.array([0.0, 0.0005, 0.001, 0.0015, 0.004])
+    _, m = an.bin_means(ts, spike, rate=500.0)                 # 2 ms bins: the spike's area 0.005 / 0.002
+    assert m[0] == pytest.approx(2.5) and m[1] == pytest.approx(0.0)
+
+
+def test_impacts_give_peak_and_impulse_of_each_pulse():
+    t = np.linspace(0.0, 1.0, 1001)
+    p = np.maximum(0.0, 100.0 * (1 - np.abs(t - 0.3) / 0.05)) + np.maximum(0.0, 50.0 * (1 - np.abs(t - 0.7) / 0.1))
+    hits = an.impacts(t, p, threshold=1.0)
+    assert len(hits) == 2
+    assert hits[0]["peak"] == pytest.approx(100.0) and hits[0]["t_peak"] == pytest.approx(0.3)
+    # the triangle above the threshold: (1 - 1/100)^2 of the whole, plus the threshold band
+    whole = 0.5 * 100.0 * 0.1
+    assert hits[0]["impulse"] == pytest.approx(whole * (1 - 1 / 100) ** 2 + 1.0 * 0.1 * (1 - 1 / 100), rel=1e-3)
+    assert hits[1]["peak"] == pytest.approx(50.0) and hits[0]["t_end"] < hits[1]["t_start"]
+
+
+@pytest.mark.serial_only
+def test_a_run_writes_the_sensors_every_step(tmp_path):
+    out = tmp_path / "still"
+    r = run_cli([os.path.join(CASES, "hydrostatic.yaml"), "--out", str(out), "--quiet",
+                 "--set", "time.t_end=0.2", "--set", "output.snapshots=false",
+                 "--set", f"probes.wall_sensors={SENSORS}"], ranks=2)
+    assert r.returncode == 0, r.stderr
+    rec = an.sensor_record(str(out))
+    summary = an.summary(str(out))
+    assert len(rec["t"]) == summary["steps"] + 1 and summary["ranks"] == 2   # t = 0 and every step
+    h_eff = 0.3 - DX / 2
+    assert rec["p_bottom"][-1] == pytest.approx(RHO * G * h_eff, rel=0.02)
+    assert rec["p_left"][-1] == pytest.approx(RHO * G * (h_eff - 0.12), rel=0.03)
+    assert np.all(rec["p_dry"] == 0.0)
+
+
+def test_first_impact_arrival_and_impulse():
+    t = np.linspace(0.0, 1.0, 10001)
+    p = np.where(t > 0.4, 2000.0, 0.0) + np.where((t > 0.4) & (t < 0.45), 8000.0, 0.0)
+    t_a, impulse = an.first_impact(t, p, threshold=500.0, window=0.1)
+    assert t_a == pytest.approx(0.4, abs=2e-4)
+    assert impulse == pytest.approx(2000.0 * 0.1 + 8000.0 * 0.05, rel=5e-3)
+    assert all(np.isnan(an.first_impact(t, 0 * p, 500.0, 0.1)))
