@@ -109,6 +109,12 @@ def measure(run, exp):
     row["P1_peak_10ms"] = running_mean_peak(sim["t"], sim["P1"])
     row["P1_peak_10ms_exp"] = running_mean_peak(exp["t"], exp["P1"])
     row.update(wall_sensor_loads(run, summary, exp))
+    if os.path.exists(os.path.join(run, "sensors.csv")):   # the sensors' records sampled at their rates
+        rec = sensor_record(run)
+        for s in summary["config"]["probes"]["wall_sensors"]:
+            ts, ps = bin_means(rec["t"], rec[f"p_{s['name']}"], s["rate"]) if s["rate"] > 0 else \
+                (rec["t"], rec[f"p_{s['name']}"])
+            sim[f"sensor_{s['name']}"] = (ts, ps)
     return row, sim
 
 
@@ -144,7 +150,8 @@ def figure(results, exp, path):
         scale = 1.0 if name.startswith("H") else 1e-3
         ax.plot(exp["t"], exp[name] * scale, color="k", lw=0.7, label="experiment (Kleefsman et al. 2005)")
         for row, sim in results:
-            ax.plot(sim["t"], sim[name] * scale, lw=0.8, label=f"sph_petsc, dx = {100 * row['dx']:.3g} cm")
+            t, v = sim.get(f"sensor_{name}", (sim["t"], sim[name]))   # a wall sensor where the run has one
+            ax.plot(t, v * scale, lw=0.8, label=f"sph_petsc, dx = {100 * row['dx']:.3g} cm")
         ax.set_title(name, fontsize=9)
         ax.set_ylabel("water height [m]" if name.startswith("H") else "pressure [kPa]", fontsize=8)
         ax.tick_params(labelsize=7)
@@ -152,8 +159,10 @@ def figure(results, exp, path):
     for ax in axes[-1]:
         ax.set_xlabel("time t [s]", fontsize=8)
     axes[0, 0].legend(fontsize=7)
+    sensed = any("sensor_P1" in sim for _, sim in results)
     fig.suptitle("SPHERIC Test 2: wave gauges H1-H4 and pressure sensors P1-P8 on the box against the "
-                 "experiment (gate removed at t = 0, no time shift)", fontsize=10)
+                 "experiment (gate removed at t = 0, no time shift)"
+                 + ("; P: wall sensors, 9 mm, bin means at 1 kHz" if sensed else "; P: point probes"), fontsize=10)
     fig.tight_layout()
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.savefig(path, dpi=110)

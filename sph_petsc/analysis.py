@@ -101,8 +101,15 @@ def velocity_noise(x, u, inner, h, alpha, vol, min_neighbours=14):
 
 # -- a front against an experiment ---------------------------------------------------
 def reference_points(path):
-    """(T, Z) of an experiment's CSV (``#`` comments, a header row starting with T)."""
-    rows = [r for r in np.loadtxt(path, delimiter=",", comments="#", dtype=str) if r[0] != "T"]
+    """(first, second column) of an experiment's two-column CSV (``#`` comments; a header
+    row of names is skipped)."""
+    def number(text):
+        try:
+            float(text)
+            return True
+        except ValueError:
+            return False
+    rows = [r for r in np.loadtxt(path, delimiter=",", comments="#", dtype=str) if number(r[0])]
     ref = np.array(rows, dtype=float)
     return ref[:, 0], ref[:, 1]
 

@@ -137,3 +137,29 @@ def test_first_impact_arrival_and_impulse():
     assert t_a == pytest.approx(0.4, abs=2e-4)
     assert impulse == pytest.approx(2000.0 * 0.1 + 8000.0 * 0.05, rel=5e-3)
     assert all(np.isnan(an.first_impact(t, 0 * p, 500.0, 0.1)))
+
+
+@pytest.mark.serial_only
+def test_a_short_2d_impact_gives_loads_within_its_ladder(tmp_path):
+    """Buchner's 2D dam break at its coarsest level (H/30, 1.9 s, about 15 s): the P1 sensor's
+    sampled peak and impulse, against the experiment, lie within the spread of the ladder
+    recorded in bench/results/buchner.json (H/30, H/60, H/120), widened by half the spread
+    on each side: a change of the scheme that moves the impact load shows here."""
+    import json
+
+    from bench.buchner import loads
+    from conftest import ROOT
+
+    with open(os.path.join(ROOT, "bench", "results", "buchner.json")) as fh:
+        ladder = [runs[0] for runs in json.load(fh).values()]
+    out = tmp_path / "buchner"
+    r = run_cli([os.path.join(CASES, "dam_break_buchner_2d.yaml"), "--out", str(out), "--quiet",
+                 "--set", "particles.spacing=0.02", "--set", "output.snapshots=false"], ranks=2)
+    assert r.returncode == 0, r.stderr
+    assert an.summary(str(out))["config"]["particles"]["spacing"] == 0.02
+    got = loads(str(out), None)
+    for key in ("P1_peak_ratio", "P1_impulse_ratio"):
+        values = [run[key] for run in ladder]
+        lo, hi = min(values), max(values)
+        half = 0.5 * (hi - lo)
+        assert lo - half <= got[key] <= hi + half, (key, got[key], values)

@@ -1,0 +1,72 @@
+"""Buchner (2002)'s 2D dam-break wall pressure on a 3-level ladder.
+
+    .venv/bin/python -m bench buchner [--spacings 0.02 0.01 0.005] [--ranks 2] [--out bench/results]
+
+``cases/dam_break_buchner_2d.yaml`` (the Colagrossi & Landrini set-up, H = 0.6 m) at each
+spacing, one run at a time.  For the sensors P1 and P2 on the right wall, each record is
+sampled as the sensor would (bin means at its rate, ``sph_petsc.analysis.bin_means``),
+made dimensionless (p / rho g H against t sqrt(g / H)) and compared over the span of the
+experiment's digitised record (``bench/data/dambreak2d_buchner2002_wallpressure_P*.csv``):
+the peak, the impulse (the integral of p* over the span) and the RMS of the difference (at
+the experiment's points), each as a ratio to or a fraction of the experiment's.  The
+footer gives the change between successive levels.  Writes OUT/buchner.md and .json.
+"""
+
+import math
+import os
+
+import numpy as np
+
+from bench.common import ROOT
+from bench.study import STEPS, WALL, Column, Study, Variant
+from sph_petsc.analysis import bin_means, reference_points, sensor_record
+
+H, G = 0.6, 9.81
+DATA = {p: os.path.join(ROOT, "bench", "data", f"dambreak2d_buchner2002_wallpressure_{p}.csv") for p in ("P1", "P2")}
+
+
+def loads(run_dir, args):
+    """Per sensor: peak ratio, impulse ratio and RMS / experiment's peak, over the record's span."""
+    rec = sensor_record(run_dir)
+    out = {}
+    for name, path in DATA.items():
+        t_ref, p_ref = reference_points(path)
+        t, p = bin_means(rec["t"], rec[f"p_{name}"], 1000.0)
+        ts, ps = t * math.sqrt(G / H), p / (1000.0 * G * H)
+        span = (ts >= t_ref[0]) & (ts <= t_ref[-1])
+        sim_at_ref = np.interp(t_ref, ts, ps)
+        grid = np.linspace(t_ref[0], t_ref[-1], 4001)
+        out[f"{name}_peak_ratio"] = float(ps[span].max() / p_ref.max())
+        out[f"{name}_impulse_ratio"] = float(np.trapz(np.interp(grid, ts, ps), grid) /
+                                             np.trapz(np.interp(grid, t_ref, p_ref), grid))
+        out[f"{name}_rms"] = float(np.sqrt(np.mean((sim_at_ref - p_ref) ** 2)) / p_ref.max())
+    return out
+
+
+def footer(medians, args):
+    labels = list(medians)
+    lines = ["Change between successive levels (finer minus coarser):", "",
+             "| levels | " + " | ".join(f"{p} peak / impulse / RMS" for p in DATA) + " |", "|---|---|---|"]
+    for a, b in zip(labels, labels[1:]):
+        ma, mb = medians[a], medians[b]
+        lines.append(f"| {a} → {b} | " + " | ".join(
+            " / ".join(f"{mb[f'{p}_{k}'] - ma[f'{p}_{k}']:+.3f}" for k in ("peak_ratio", "impulse_ratio", "rms"))
+            for p in DATA) + " |")
+    return lines
+
+
+COLUMNS = [Column(f"{p} {what}", (lambda p, k: lambda s: s[f"{p}_{k}"])(p, k), "{:.2f}")
+           for p in DATA for what, k in (("peak ratio", "peak_ratio"), ("impulse ratio", "impulse_ratio"),
+                                          ("RMS / peak", "rms"))]
+
+STUDY = Study(
+    name="buchner", doc=__doc__, case="dam_break_buchner_2d.yaml",
+    options=[(("--spacings",), dict(type=float, nargs="+", default=[0.02, 0.01, 0.005])),
+             (("--ranks",), dict(type=int, default=2)), (("--t-end",), dict(type=float, default=1.9))],
+    overrides=lambda a: [f"time.t_end={a.t_end}", "output.snapshots=false"],
+    variants=lambda a: [Variant(f"dx = H/{H / dx:.0f}", [f"particles.spacing={dx}"], a.ranks) for dx in a.spacings],
+    columns=[key for key in (STEPS, WALL)] + COLUMNS, measure=loads, footer=footer)
+main = STUDY.main
+
+if __name__ == "__main__":
+    main()
