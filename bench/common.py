@@ -5,7 +5,7 @@ measured with :mod:`sph_petsc.analysis` (median run, phase rows and shares)."""
 import json
 import os
 
-from sph_petsc.analysis import median_run, median_shares, phase_row  # noqa: F401  (the benches' imports)
+from sph_petsc.analysis import phase_row
 from sph_petsc.timing import PHASES
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -39,10 +39,9 @@ import numpy as np
 
 from sph_petsc.runner import run_case
 
-from bench.common import ROOT, write_results
+from bench.common import ROOT, phase_table, write_results
 
 from bench.accuracy import DATA
-from bench.common import phase_table
 from sph_petsc.analysis import record_error, reference_points
 from sph_petsc.particles import FLUID
 from sph_petsc.config import load_case

@@ -24,7 +24,7 @@ import tempfile
 from sph_petsc.runner import run_case
 
 from bench.common import ROOT, write_results
-from bench.common import median_shares
+from sph_petsc.analysis import median_shares
 from sph_petsc.timing import PHASES
 
 

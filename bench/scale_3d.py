@@ -31,8 +31,8 @@ import xml.etree.ElementTree as ET
 
 from sph_petsc.runner import run_case
 
-from bench.common import ROOT, write_results
-from bench.common import median_run, median_shares, phase_table
+from bench.common import ROOT, phase_table, write_results
+from sph_petsc.analysis import median_run, median_shares
 
 CASE = "dam_break_3d.yaml"
 

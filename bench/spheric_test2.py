@@ -108,27 +108,33 @@ def measure(run, exp):
     row["P1_peak_ratio"] = row["P1_peak"] / row["P1_peak_exp"]
     row["P1_peak_10ms"] = running_mean_peak(sim["t"], sim["P1"])
     row["P1_peak_10ms_exp"] = running_mean_peak(exp["t"], exp["P1"])
-    row.update(wall_sensor_loads(run, summary, exp))
-    if os.path.exists(os.path.join(run, "sensors.csv")):   # the sensors' records sampled at their rates
-        rec = sensor_record(run)
-        for s in summary["config"]["probes"]["wall_sensors"]:
-            ts, ps = bin_means(rec["t"], rec[f"p_{s['name']}"], s["rate"]) if s["rate"] > 0 else \
-                (rec["t"], rec[f"p_{s['name']}"])
-            sim[f"sensor_{s['name']}"] = (ts, ps)
+    sampled = sampled_sensors(run, summary)
+    for name, record in sampled.items():   # the figure plots the sensors where the run has them
+        sim[f"sensor_{name}"] = record
+    if "P1" in sampled:
+        row.update(wall_sensor_loads(*sampled["P1"], exp))
     return row, sim
 
 
-def wall_sensor_loads(run, summary, exp):
-    """P1 as the experiment measures it (a wall sensor, cases/dam_break_3d.yaml's
-    probes.wall_sensors): the peak in 0-1 s of its record sampled at the sensor's rate
-    (bin means), and the arrival and impulse of the first impact (IMPACT_WINDOW seconds
-    from where p first exceeds IMPACT_THRESHOLD, sph_petsc.analysis.first_impact), against
-    the experiment's 1 kHz record.  Empty for a run without sensors.csv."""
+def sampled_sensors(run, summary):
+    """{name: (t, p)}: each wall sensor's record sampled at its rate (bin means; the record
+    as computed at rate 0), or {} for a run without sensors.csv."""
     if not os.path.exists(os.path.join(run, "sensors.csv")):
         return {}
     rec = sensor_record(run)
-    rate = {s["name"]: s["rate"] for s in summary["config"]["probes"]["wall_sensors"]}["P1"]
-    ts, ps = bin_means(rec["t"], rec["p_P1"], rate) if rate > 0 else (rec["t"], rec["p_P1"])
+    out = {}
+    for s in summary["config"]["probes"]["wall_sensors"]:
+        t, p = rec["t"], rec[f"p_{s['name']}"]
+        out[s["name"]] = bin_means(t, p, s["rate"]) if s["rate"] > 0 else (t, p)
+    return out
+
+
+def wall_sensor_loads(ts, ps, exp):
+    """P1 as the experiment measures it (a wall sensor, cases/dam_break_3d.yaml's
+    probes.wall_sensors), from its sampled record (ts, ps): the peak in 0-1 s, and the
+    arrival and impulse of the first impact (IMPACT_WINDOW seconds from where p first
+    exceeds IMPACT_THRESHOLD, sph_petsc.analysis.first_impact), against the experiment's
+    1 kHz record."""
     k = ts <= 1.0
     out = {"P1_sensor_peak": float(ps[k].max()), "P1_sensor_peak_t": float(ts[k][np.argmax(ps[k])])}
     out["P1_sensor_peak_ratio"] = out["P1_sensor_peak"] / float(exp["P1"][exp["t"] <= 1.0].max())

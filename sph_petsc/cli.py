@@ -29,9 +29,7 @@ EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
 
 
-from .runner import ensure_petsc4py as _ensure_petsc4py  # noqa: E402,F401  (tests import it from here)
 from .runner import one_thread_per_rank as _one_thread_per_rank  # noqa: E402
-from .runner import setup_logging  # noqa: E402,F401
 
 
 class _Parser(argparse.ArgumentParser):

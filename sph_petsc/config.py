@@ -21,9 +21,15 @@ import yaml
 class ConfigError(ValueError):
     """A case-file error; ``str()`` is one line naming the offending key."""
 
-    def __init__(self, key: str, message: str):
+    def __init__(self, key: str, message: str, wanted: str = ""):
         self.key = key
+        self.wanted = wanted   # what a wrong type's value should have been ("a number"), for a union's message
         super().__init__(f"case key '{key}': {message}" if key else message)
+
+
+def _expected(key, wanted, value):
+    """The error of a value of the wrong type: "expected <wanted>, got <value>"."""
+    return ConfigError(key, f"expected {wanted}, got {value!r}", wanted)
 
 
 class Range(typing.NamedTuple):
@@ -384,18 +390,16 @@ def _coerce(value, tp, key):
             try:
                 return _coerce(value, alt, key)
             except ConfigError as exc:
-                if typing.get_origin(alt) is Literal:
-                    wanted.append(" or ".join(map(repr, typing.get_args(alt))))
-                else:
-                    wanted.append(str(exc).split(": ", 1)[-1].split(", got ")[0].removeprefix("expected "))
-        raise ConfigError(key, f"expected {' or '.join(wanted)}, got {value!r}")
+                literal = typing.get_origin(alt) is Literal
+                wanted.append(" or ".join(map(repr, typing.get_args(alt))) if literal else exc.wanted or str(exc))
+        raise _expected(key, " or ".join(wanted), value)
     if tp is type(None):
         if value is not None:
-            raise ConfigError(key, f"expected null, got {value!r}")
+            raise _expected(key, "null", value)
         return None
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
-            raise ConfigError(key, f"expected a mapping, got {value!r}")
+            raise _expected(key, "a mapping", value)
         return _build(tp, value, key)
     if origin is Literal:
         allowed = typing.get_args(tp)
@@ -405,36 +409,36 @@ def _coerce(value, tp, key):
     if origin is tuple:
         (elem, _) = typing.get_args(tp)
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(key, f"expected a list, got {value!r}")
+            raise _expected(key, "a list", value)
         return tuple(_coerce(v, elem, f"{key}[{k}]") for k, v in enumerate(value))
     if tp is dict or origin is dict:
         if value is None:
             return {}
         if not isinstance(value, dict):
-            raise ConfigError(key, f"expected a mapping, got {value!r}")
+            raise _expected(key, "a mapping", value)
         return dict(value)
     if tp is bool:
         if not isinstance(value, bool):
-            raise ConfigError(key, f"expected true or false, got {value!r}")
+            raise _expected(key, "true or false", value)
         return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(key, f"expected an integer, got {value!r}")
+            raise _expected(key, "an integer", value)
         return value
     if tp is float:
         if isinstance(value, str):
             try:  # YAML 1.1 reads '1e-3' as a string; accept plain numeric strings
                 value = float(value)
             except ValueError:
-                raise ConfigError(key, f"expected a number, got {value!r}") from None
+                raise _expected(key, "a number", value) from None
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(key, f"expected a number, got {value!r}")
+            raise _expected(key, "a number", value)
         if not math.isfinite(value):
-            raise ConfigError(key, f"expected a finite number, got {value!r}")
+            raise _expected(key, "a finite number", value)
         return float(value)
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(key, f"expected a string, got {value!r}")
+            raise _expected(key, "a string", value)
         return value
     raise TypeError(f"unsupported schema type {_type_name(tp)} at {key}")
 

@@ -36,8 +36,11 @@ def _line_sums(dz, nz, xg, yg, x, mask, h, alpha):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _point_sums(points, x, mask, values, h, alpha):
-    """sum_j W(|p - x_j|) and sum_j W f_j over the particles with mask_j, for each point."""
+def _point_sums(points, x, mask, values, rho_f, h, alpha):
+    """For each point s: sum_j W_sj and sum_j W_sj (f_j + rho f . (x_s - x_j)) over the
+    particles with mask_j; ``rho_f`` = 0 gives the Shepard sums of the values (pressure
+    probes), rho times the body force their extrapolation to s (wall sensors)."""
+    dim = x.shape[1]
     s0 = np.zeros(points.shape[0])
     s1 = np.zeros(points.shape[0])
     support2 = 4.0 * h * h
@@ -46,13 +49,15 @@ def _point_sums(points, x, mask, values, h, alpha):
             if not mask[j]:
                 continue
             r2 = 0.0
-            for d in range(x.shape[1]):
+            lift = 0.0
+            for d in range(dim):
                 t = points[k, d] - x[j, d]
                 r2 += t * t
+                lift += rho_f[d] * t
             if r2 < support2:
                 wk = w(np.sqrt(r2), h, alpha)
                 s0[k] += wk
-                s1[k] += wk * values[j]
+                s1[k] += wk * (values[j] + lift)
     return s0, s1
 
 
@@ -119,7 +124,7 @@ class Gauges:
             sums += [self.vol * _line_sums(dz, nz, xg, yg, x, fluid, self.h, self.alpha),
                      self.vol * _line_sums(dz, nz, xg, yg, x, ~fluid, self.h, self.alpha)]
         if len(self.points):
-            s0, s1 = _point_sums(self.points, x, fluid, p, self.h, self.alpha)
+            s0, s1 = _point_sums(self.points, x, fluid, p, np.zeros(self.dim), self.h, self.alpha)
             sums += [s0, s1]
         if not sums:
             return np.zeros(0)
@@ -209,29 +214,6 @@ def surge_front(x, dx, min_depth=2):
     return float((deep[:, 0].max() + 1) * dx)
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
-def _face_sums(points, x, p, rho_f, h, alpha):
-    """For each point s: sum_j W_sj and sum_j W_sj (p_j + rho f . (x_s - x_j)) over the
-    particles given (the fluid near the sensor)."""
-    dim = x.shape[1]
-    s0 = np.zeros(points.shape[0])
-    s1 = np.zeros(points.shape[0])
-    support2 = 4.0 * h * h
-    for k in range(points.shape[0]):
-        for j in range(x.shape[0]):
-            r2 = 0.0
-            lift = 0.0
-            for d in range(dim):
-                t = points[k, d] - x[j, d]
-                r2 += t * t
-                lift += rho_f[d] * t
-            if r2 < support2:
-                wk = w(np.sqrt(r2), h, alpha)
-                s0[k] += wk
-                s1[k] += wk * (p[j] + lift)
-    return s0, s1
-
-
 def sensor_points(at, normal, diameter, dx):
     """Sample points of a sensor on its face: its centre for a point sensor; else the
     centres of equal pieces (at most dx/4 long) of the segment (2D), or of the cells (at
@@ -298,9 +280,9 @@ class WallSensors:
         rho_f = self.rho * np.asarray(force, dtype=float)
         local = []
         for pts, lo, hi in zip(self.points, self.lo, self.hi):
-            near = np.all((x > lo) & (x < hi), axis=1)
-            local += list(_face_sums(pts, np.ascontiguousarray(x[near]), np.ascontiguousarray(p[near]), rho_f,
-                                     self.h, self.alpha))
+            near = np.all((x > lo) & (x < hi), axis=1)   # the fluid within the support of some point
+            local += list(_point_sums(pts, np.ascontiguousarray(x[near]), np.ones(int(near.sum()), dtype=np.bool_),
+                                      np.ascontiguousarray(p[near]), rho_f, self.h, self.alpha))
         sums = np.concatenate(local) if local else np.zeros(0)
         total = np.empty_like(sums)
         comm.Allreduce(sums, total, op=MPI.SUM)

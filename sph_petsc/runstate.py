@@ -64,7 +64,6 @@ class RunState:
         rs.iterations, rs.dts = list(ck.iterations), list(ck.dt)
         rs.segments += 1
         rs.last_checkpoint_step = ck.step
-        rs.t_loop = time.perf_counter()
         return rs
 
     def advance(self, dt, t_next, iterations):

@@ -67,9 +67,7 @@ class _Twin:
 
     def __call__(self, *args):
         """The kernel with the chunk count appended as its last argument."""
-        if _threads == 1:
-            return self.serial(*args, 1)
-        return self.threaded(*args, CHUNKS_PER_THREAD * _threads)
+        return (self.serial if _threads == 1 else self.threaded)(*args, n_chunks())
 
 
 def kernel(**options):

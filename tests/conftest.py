@@ -13,9 +13,9 @@ import pytest
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from sph_petsc.cli import _ensure_petsc4py  # noqa: E402
+from sph_petsc.runner import ensure_petsc4py  # noqa: E402
 
-_ensure_petsc4py()
+ensure_petsc4py()
 import petsc4py  # noqa: E402
 
 petsc4py.init([])
@@ -54,8 +54,9 @@ def cli_command(args, ranks):
 
 def run_cli(args, ranks=1, timeout=600):
     """Run `python -m sph_petsc ARGS` under mpirun with N ranks; return CompletedProcess."""
-    cmd, env = cli_command(args, ranks)
-    return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+    from sph_petsc.runner import run_cli as run
+
+    return run(args, ranks, timeout)
 
 
 def run_cli_together(arg_lists, timeout=900):
