@@ -9,6 +9,16 @@ cd "$ROOT"
 # each test fails after 10 minutes (pytest-timeout, pyproject.toml), each pass after 25
 echo "== serial =="
 timeout --kill-after=30 1500 "$PYTHON" -m pytest -q -p no:cacheprovider "$@" tests
+# NumPy dispatches some ufuncs (sin, exp, ...) to AVX-512 code where the CPU has it; that
+# code rounds differently from the scalar path in the last bit.  Where the CPU has AVX-512,
+# the in-process tests run once more with that dispatch off, as on a machine without it
+# (conftest.py checks that it is off); tests compare two computations to a few ulp only.
+AVX512_OFF="AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL"
+if "$PYTHON" -c 'import sys; from numpy.core._multiarray_umath import __cpu_features__ as f; sys.exit(not f.get("AVX512F"))'; then
+  echo "== serial, NumPy's AVX-512 dispatch off (in-process tests) =="
+  NPY_DISABLE_CPU_FEATURES="$AVX512_OFF" SPH_PETSC_EXPECT_NO_AVX512=1 timeout --kill-after=30 600 "$PYTHON" -m pytest \
+    -q -p no:cacheprovider -m "not slow and not serial_only and not bench" "$@" tests
+fi
 echo "== mpirun -n 2 =="
 # python -m mpi4py aborts every rank on an uncaught exception instead of hanging
 timeout --kill-after=30 1500 mpirun -n 2 --bind-to none --quiet "$PYTHON" -m mpi4py -m pytest -q -p no:cacheprovider "$@" tests

@@ -49,6 +49,38 @@ def _files(tmp):
     return out
 
 
+# motion records (``motion.type: file``): (name, text); the good one spans 0-30 s
+MOTION_RECORDS = [
+    ("a time column that does not increase", "t,x\n0,0\n1,0\n1,0.001\n2,0\n30,0\n"),
+    ("a time column that goes back", "t,x\n0,0\n1,0\n0.5,0\n2,0\n30,0\n"),
+    ("a NaN", "t,x\n0,0\n10,nan\n20,0\n30,0\n"),
+    ("an infinity", "t,z\n0,0\n10,0\n20,inf\n30,0\n"),
+    ("too few rows for a spline", "t,x\n0,0\n30,0\n"),
+    ("a record shorter than the run", "t,x\n0,0\n0.1,0\n0.2,0\n0.3,0\n"),
+    ("an unknown column", "t,x,heel\n0,0,0\n10,0,0\n20,0,0\n30,0,0\n"),
+    ("no time column", "x,z\n0,0\n10,0\n20,0\n30,0\n"),
+    ("a column twice", "t,x,x\n0,0,0\n10,0,0\n20,0,0\n30,0,0\n"),
+    ("a row with too few values", "t,x\n0,0\n10\n20,0\n30,0\n"),
+    ("a word for a number", "t,x\n0,0\n10,abc\n20,0\n30,0\n"),
+    ("a roll column in 2D", "t,x,roll\n0,0,0\n10,0,1\n20,0,0\n30,0,0\n"),
+    ("an empty file", ""),
+    ("a binary file", None),
+    ("an absurd motion (1 km in 0.1 s)", "t,x\n0,0\n10,0\n10.1,1000\n30,1000\n"),
+]
+
+
+def _motion_inputs(tmp):
+    """(name, argv) of the motion records through --set motion.type=file."""
+    out = []
+    for k, (name, text) in enumerate(MOTION_RECORDS):
+        p = os.path.join(tmp, f"record{k}.csv")
+        with open(p, "wb") as fh:
+            fh.write(bytes(range(256)) * 4 if text is None else text.encode())
+        out.append((f"motion file: {name}", [CASE, "--set", "motion.type=file", "--set", f"motion.file={p}",
+                                             "--set", "time.t_end=0.5"]))
+    return out
+
+
 SETS = [
     ("non-finite spacing", ["particles.spacing=.inf"]),
     ("NaN depth", ["fill.depth=.nan"]),
@@ -64,6 +96,9 @@ SETS = [
     ("checkpoint interval < 0", ["output.checkpoint_interval=-1"]),
     ("motion period = 0", ["motion.type=harmonic", "motion.amplitude=0.01", "motion.period=0"]),
     ("motion period < 0 (no motion)", ["motion.period=-2"]),
+    ("motion amplitude 1e12 m", ["motion.type=harmonic", "motion.amplitude=1e12"]),
+    ("motion amplitude 1e308 m", ["motion.type=harmonic", "motion.amplitude=1e308"]),
+    ("pitch of 30 deg at 20 Hz", ["motion.type=harmonic", "motion.pitch={amplitude: 30, period: 0.05}"]),
     ("depth above the tank", ["fill.depth=2.0"]),
     ("a box outside the tank", ["structures=[{type: box, lo: [0.7, 0.1], hi: [0.9, 0.2]}]"]),
     ("a plate outside the tank", ["structures=[{type: plate, points: [[0.1, 0.1], [0.1, 0.6]], thickness: 0.02}]"]),
@@ -113,6 +148,7 @@ def main(argv=None):
     tmp = tempfile.mkdtemp()
     inputs = [(f"case file: {n}", [p]) for n, p in _files(tmp)]
     inputs += [(f"--set: {n}", [CASE] + [a for kv in kvs for a in ("--set", kv)]) for n, kvs in SETS]
+    inputs += _motion_inputs(tmp)
     inputs += [(f"command line: {n}", a) for n, a in ARGS]
     rows, bad = [], 0
     for k, (name, a) in enumerate(inputs):

@@ -2,10 +2,9 @@
 
     .venv/bin/python -m bench soak [--t-end 200] [--stops 10] [--seed 3] [--ranks 2] [--out bench/results]
 
-Three runs of ``cases/slosh.yaml`` (its fixed dt = 1e-3 s), with ``solver.pc_reuse=0`` (a
-checkpoint taken on a signal is off the preconditioner's reuse schedule, so only a
-preconditioner rebuilt every step makes the interrupted run repeat the straight one bit for
-bit, sph_petsc.checkpoint) and no snapshots:
+Three runs of ``cases/slosh.yaml`` on its defaults (its fixed dt = 1e-3 s, the
+preconditioner reused: a signal's checkpoint waits for the step before the next rebuild,
+``Simulation._stop_here``), without snapshots (200 s of them would be 2000 files a run):
 
 * to a tenth of ``--t-end`` (at most 20 s), for the peak memory of a short run;
 * straight to ``--t-end``;
@@ -57,7 +56,7 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
     args = ap.parse_args(argv)
     rng = random.Random(args.seed)
-    common = ["solver.pc_reuse=0", "output.snapshots=false", "output.checkpoint_interval=10"] + args.extra
+    common = ["output.snapshots=false"] + args.extra
     sets = [a for kv in common for a in ("--set", kv)]
     res = {"t_end": args.t_end, "ranks": args.ranks, "overrides": common}
     with tempfile.TemporaryDirectory() as tmp:
@@ -89,6 +88,7 @@ def main(argv=None):
             s = json.load(open(os.path.join(stopped, "summary.json")))
             t_ck, vol = volume_at(stopped)
             segments.append({"rc": p.returncode, "status": s["status"], "t": s["t_final"], "steps": s["steps"],
+                             "signal_step": s.get("signal_step"),
                              "n_fluid": s["n_fluid"], "n_fluid_final": s["n_fluid_final"],
                              "n_spilled": s["n_spilled"], "checkpoint_t": t_ck, "kernel_volume": vol})
             print(segments[-1], flush=True)
@@ -116,7 +116,9 @@ def main(argv=None):
     vols = [s["kernel_volume"] for s in res["segments"]]
     lines = [f"Soak (bench/soak.py): `cases/slosh.yaml` to {args.t_end:g} s on {args.ranks} ranks "
              f"({' '.join(common)}), straight and stopped by SIGTERM {res['stops']} times at random moments "
-             f"(seed {args.seed}), resumed each time.", "",
+             f"(seed {args.seed}), resumed each time. Version {s200.get('version')}; "
+             f"`python -m bench soak --t-end {args.t_end:g} --stops {args.stops} --seed {args.seed}`"
+             + "".join(f" --set {kv}" for kv in args.extra) + ".", "",
              "| check | result |", "|---|---|",
              f"| interrupted run against the straight one: final checkpoint | "
              f"{'bit-identical' if res['bit_identical'] else 'differs: ' + str(res['max_diffs'])} |",
@@ -130,9 +132,11 @@ def main(argv=None):
              f"| kernel-sum volume at the stops, against the lattice's {vol_lattice:.4f} m^2 | "
              + ", ".join(f"{v / vol_lattice - 1:+.3%}" for v in vols) + " |",
              f"| straight run | {res['straight_seconds']:.0f} s |", "",
-             "| segment | exit | status | t reached [s] | steps | checkpoint at [s] |", "|---|---|---|---|---|---|"]
+             "| segment | exit | status | t reached [s] | signal seen after step | steps | checkpoint at [s] |",
+             "|---|---|---|---|---|---|---|"]
     for k, s in enumerate(res["segments"]):
-        lines.append(f"| {k} | {s['rc']} | {s['status']} | {s['t']:.3f} | {s['steps']} | {s['checkpoint_t']:.3f} |")
+        lines.append(f"| {k} | {s['rc']} | {s['status']} | {s['t']:.3f} | {s['signal_step'] or ''} | {s['steps']} | "
+                     f"{s['checkpoint_t']:.3f} |")
     os.makedirs(args.out, exist_ok=True)
     write_results(args.out, "soak", "\n".join(lines), json.loads(json.dumps(res, default=str)))
     return 0 if res["bit_identical"] and ok_count else 1

@@ -22,9 +22,11 @@ on the state of the PPE solver.  On the same rank count each rank reads its own 
 in their order and the bounds are restored, so the resumed run repeats the uninterrupted
 one bit for bit.  The preconditioner itself (a BoomerAMG hierarchy) is not stored: with
 ``solver.pc_reuse > 0`` the step after every checkpoint rebuilds it, in the run that
-writes the checkpoint as in the run that resumes from it, so both follow the same path
-(a checkpoint taken on a signal is off that schedule: the resumed run then agrees to the
-solver tolerance).  On another rank count the particles are redistributed and the slabs
+writes the checkpoint as in the run that resumes from it, so both follow the same path;
+a signal's checkpoint waits for the step before a scheduled rebuild
+(``Simulation._stop_here``), so it is on that path too.  Bit for bit holds on the same
+machine and build: another CPU (AVX-512 or not) or another NumPy, hypre or compiler rounds
+differently, and two machines agree to the solver tolerance.  On another rank count the particles are redistributed and the slabs
 rebalanced from scratch; the result then agrees to round-off, as any two rank counts do.
 
 Atomic.  The file is written as ``ckpt_<step>.h5.tmp`` and renamed (``os.replace`` is
@@ -95,6 +97,9 @@ def write(comm, run_dir, step, t, parts, series, state):
     gathered = {k: comm.gather(np.ascontiguousarray(v), root=0) for k, v in per_rank.items()}
     path = os.path.join(directory(run_dir), f"ckpt_{step:09d}.h5")
     if comm.Get_rank() == 0:
+        from . import version as _version
+
+        version = _version()
         tmp = path + ".tmp"
 
         def write():
@@ -106,7 +111,7 @@ def write(comm, run_dir, step, t, parts, series, state):
                     f.create_dataset(name, data=data)
                     sums[name] = _crc(data)
                 f.attrs.update({"time": t, "step": step, "ranks": comm.Get_size(), "state": json.dumps(state),
-                                "crc32": json.dumps(sums)})
+                                "crc32": json.dumps(sums), "version": version})
                 f.flush()
                 os.fsync(f.id.get_vfd_handle())
             os.replace(tmp, path)
@@ -130,6 +135,8 @@ class Checkpoint:
             self.step = int(f.attrs["step"])
             self.ranks = int(f.attrs["ranks"])
             self.state = json.loads(f.attrs["state"])
+            # the version that wrote it (attribute since 0.3.1; earlier ones: their summary.json)
+            self.version = str(f.attrs["version"]) if "version" in f.attrs else None
             self.iterations = f["iterations"][()].tolist()
             self.dt = f["dt"][()].tolist()
 
@@ -203,6 +210,33 @@ def _reason(exc):
     return text[:160]
 
 
+def upgrade_case(raw):
+    """A checkpoint's case (a dict) in the keys of this version.
+
+    The case in a checkpoint is the validated case of the version that wrote it.  Each
+    change of a key's meaning since checkpoints exist is undone here, oldest first:
+
+    * ``probes.gauges[].y``: until ``efb2eae`` (0.3.0 development builds) ``-1`` stood for
+      "mid-width" (the default); since then that is ``null``.
+    """
+    for g in (raw.get("probes") or {}).get("gauges") or ():
+        if isinstance(g, dict) and g.get("y") == -1:
+            g["y"] = None
+    return raw
+
+
+def written_by(ck, run_dir):
+    """The version that wrote a checkpoint: its attribute, else the run's summary.json, else
+    'a version before 0.3.1'."""
+    if ck.version:
+        return f"version {ck.version}"
+    try:
+        with open(os.path.join(run_dir, "summary.json")) as fh:
+            return f"version {json.load(fh)['version']} (summary.json)"
+    except (OSError, ValueError, KeyError, TypeError):
+        return "a version before 0.3.1 (no version recorded)"
+
+
 # --set keys a resumed run may change: the rest of the case is the checkpoint's
 RESUMABLE = ("time.t_end", "output.checkpoint_interval", "output.progress_interval")
 
@@ -229,14 +263,20 @@ def resume_case(run_dir, overrides=()):
         raise ConfigError("", f"--resume {run_dir}: no readable checkpoint ("
                           + "; ".join(f"{os.path.basename(p)}: {r}" for p, r in skipped) + ")")
     ck.skipped = skipped
-    raw = json.loads(json.dumps(ck.case))
+    raw = upgrade_case(json.loads(json.dumps(ck.case)))
     for assignment in overrides:
         key = assignment.split("=", 1)[0].strip()
         if key not in RESUMABLE:
             raise ConfigError(key, f"cannot be changed when resuming (the checkpoint's case continues; "
                                    f"--set takes {', '.join(RESUMABLE)})")
         apply_override(raw, assignment)
-    case = case_from_dict(raw)
+    try:
+        case = case_from_dict(raw)
+    except ConfigError as e:
+        if any(a.split("=", 1)[0].strip() == e.key for a in overrides):
+            raise   # the --set's own value
+        raise ConfigError("", f"--resume {run_dir}: {os.path.basename(ck.path)} was written by "
+                              f"{written_by(ck, run_dir)}, whose case this version cannot read: {e}") from None
     if not case.time.t_end > ck.time * (1 + 1e-12):
         raise ConfigError("time.t_end", f"{case.time.t_end} s is not after the checkpoint's time {ck.time:.6g} s "
                                         f"(continue a finished run with --set time.t_end=LATER)")

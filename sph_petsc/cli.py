@@ -3,8 +3,9 @@
     python -m sph_petsc CASE.yaml [--out DIR] [--set key=value ...] [--force] [PETSc options]
     python -m sph_petsc --resume RUN_DIR [--set time.t_end=T] [PETSc options]
 
-This is the only module that initialises PETSc: the arguments argparse does not know are
-handed to ``petsc4py.init`` before anything imports ``petsc4py.PETSc``.  Before anything
+This is the only module that initialises PETSc: the PETSc options of the command line
+(:func:`split_arguments`, in any order with ours) are handed to ``petsc4py.init`` before
+anything imports ``petsc4py.PETSc``.  Before anything
 is generated or written, the pre-flight checks (:mod:`sph_petsc.preflight`) refuse a
 case that would not fit in memory (``--force`` overrides) or whose PETSc options PETSc
 rejects.
@@ -59,14 +60,75 @@ def build_parser():
     return p
 
 
+# our options that take a value (argparse's prefixes of them are ours too)
+_VALUED = ("--resume", "--out", "--set", "--threads")
+_FLAGS = ("--force", "--quiet", "--help")
+
+
+def _ours(token):
+    """The long option of ours that ``token`` names (a unique prefix, as argparse allows),
+    or None."""
+    name = token.split("=", 1)[0]
+    hits = [o for o in _VALUED + _FLAGS if o == name] or [o for o in _VALUED + _FLAGS if o.startswith(name)]
+    return hits[0] if len(hits) == 1 else None
+
+
+def split_arguments(argv):
+    """(ours, petsc, unknown): the command line split before argparse sees it.
+
+    A token of one dash that is not a number (``-pc_type``) starts a PETSc option, and the
+    token after it is its value unless that begins with a dash (a negative number is a
+    value) -- PETSc's own reading, so ``--resume RUN -pc_type SOR`` and ``-pc_type SOR
+    --resume RUN`` give PETSc ``-pc_type SOR`` in either order, and nothing of PETSc's is
+    ever taken for the case file.  One exception keeps ``-ksp_monitor CASE.yaml`` working:
+    a ``.yaml``/``.yml`` word after a PETSc option, when no case file has been named yet and
+    the command line has no ``--resume``, is the case file.  Tokens of two dashes are ours
+    (with the next token as the value of those that take one); an unknown one is returned
+    in ``unknown``; ``-h`` is ours.
+    """
+    from .config import is_number
+
+    resuming = any(_ours(a) == "--resume" for a in argv if a.startswith("--"))
+    ours, petsc, unknown = [], [], []
+    k, case_seen = 0, False
+    while k < len(argv):
+        a = argv[k]
+        if a == "--":   # everything after a bare -- is positional, as in argparse
+            ours += argv[k:]
+            break
+        if a.startswith("--"):
+            o = _ours(a)
+            if o is None:
+                unknown.append(a)
+            else:
+                ours.append(a)
+                if o in _VALUED and "=" not in a and k + 1 < len(argv):
+                    ours.append(argv[k + 1])
+                    k += 1
+        elif a in ("-h",):
+            ours.append(a)
+        elif a.startswith("-") and len(a) > 1 and not is_number(a):
+            petsc.append(a)
+            nxt = argv[k + 1] if k + 1 < len(argv) else None
+            if nxt is not None and (not nxt.startswith("-") or is_number(nxt)) and not \
+                    (not resuming and not case_seen and nxt.lower().endswith((".yaml", ".yml"))):
+                petsc.append(nxt)
+                k += 1
+        else:
+            ours.append(a)
+            case_seen = True
+        k += 1
+    return ours, petsc, unknown
+
+
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     _one_thread_per_rank()
     parser = build_parser()
-    args, rest = parser.parse_known_args(argv)
-    unknown = [a for a in rest if a.startswith("--")]
+    ours, rest, unknown = split_arguments(argv)
     if unknown:
         return _fail(f"sph-petsc: error: unknown option {unknown[0]} (PETSc options take one dash)", EXIT_BAD_INPUT)
+    args = parser.parse_args(ours)
     if args.threads < 1 or args.threads > (os.cpu_count() or 1):
         return _fail(f"sph-petsc: error: --threads {args.threads}: give 1 to {os.cpu_count()} (this machine's cores)",
                      EXIT_BAD_INPUT)

@@ -146,6 +146,15 @@ DOFS_2D = ("surge", "heave", "pitch")
 FILE_COLUMNS = {"x": "surge", "y": "sway", "z": "heave", "roll": "roll", "pitch": "pitch", "yaw": "yaw"}
 
 
+def is_number(text):
+    """Whether a command-line word is a number (``-1`` is a value, not an option)."""
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
 def read_motion_file(path):
     """(t, {dof: values}) of a motion file: a header line naming the columns (t and any of
     x, y, z, roll, pitch, yaw), comma- or whitespace-separated, then one row per time.

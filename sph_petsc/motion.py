@@ -121,7 +121,7 @@ class TankMotion:
         self.dim = case.dim
         self.g = case.fluid.gravity
         self.ramp_time = m.ramp
-        size = case.tank.size
+        size = self.box_size = case.tank.size
         self.centre = np.array(m.centre if m.centre else [0.5 * s for s in size[:-1]] + [0.0], dtype=float)
         unit = math.pi / 180 if m.angle_unit == "deg" else 1.0
         self.unit, self.unit_name = unit, m.angle_unit
@@ -200,6 +200,42 @@ class TankMotion:
         base = s.R.T @ (np.array([0.0, 0.0, -self.g]) - s.a)
         return _rotating_force(np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(u, dtype=np.float64),
                                self.centre, base, s.omega, s.alpha)
+
+    def peaks(self, t_end):
+        """The largest tank acceleration and speed each degree of freedom gives over 0..t_end:
+        {name: (acceleration [m/s^2], speed [m/s], t at the acceleration's peak)}.
+
+        A translation q gives |q''| and |q'|; a rotation, at the tank's point farthest from
+        the centre (distance r), the Euler and centripetal terms |q''| r + q'^2 r and the
+        speed |q'| r: upper bounds of the body force's inertial terms (module docstring)
+        apart from Coriolis, which scales with the flow's own speed.  Sampled: a harmonic
+        at 64 points a period over the ramp and two periods after it (it repeats from
+        there), a record at its knots and the midpoints between them (a cubic spline's
+        second derivative is linear between knots, so its extremes are at knots).
+        """
+        size = np.array(self.box_size)
+        corners = np.array(np.meshgrid(*[[0.0, s_] for s_ in size])).reshape(len(size), -1).T
+        r = float(np.max(np.linalg.norm(corners - self.centre, axis=1)))
+        out = {}
+        for name, sig in self.signals.items():
+            if isinstance(sig, Harmonic):
+                period = 2 * math.pi / sig.w
+                t1 = min(t_end, self.ramp_time + 2 * period)
+                n = int(min(64 * t1 / period, 200_000)) + 2
+                times = np.linspace(0.0, t1, n)
+            else:
+                knots = sig.s.x[(sig.s.x >= 0) & (sig.s.x <= t_end)][:100_000]
+                times = np.sort(np.concatenate([knots, 0.5 * (knots[1:] + knots[:-1]), [0.0, min(t_end, sig.t1)]]))
+            q = np.array([self._dof(name, float(t)) for t in times])
+            with np.errstate(invalid="ignore", over="ignore"):
+                if name in ROTATIONS:
+                    acc, speed = np.abs(q[:, 2]) * r + q[:, 1] ** 2 * r, np.abs(q[:, 1]) * r
+                else:
+                    acc, speed = np.abs(q[:, 2]), np.abs(q[:, 1])
+            acc, speed = np.nan_to_num(acc, nan=np.inf), np.nan_to_num(speed, nan=np.inf)
+            k = int(np.argmax(acc))
+            out[name] = (float(acc[k]), float(speed.max()), float(times[k]))
+        return out
 
     @property
     def columns(self):

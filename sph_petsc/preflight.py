@@ -17,6 +17,10 @@ Memory
     this node is compared with the memory the kernel reports as available
     (``MemAvailable``); ``--force`` runs anyway.
 
+Motion
+    A tank motion whose peak acceleration passes 100 g, or its speed the speed of sound in
+    water, is refused (:func:`check_motion`): a typing error, not a motion.
+
 PETSc options
     A KSP on one process and a 4 x 4 matrix is created and set up with the solver's
     options (the case's ``solver.petsc_options`` and the command line's).  If PETSc
@@ -31,7 +35,7 @@ import math
 from mpi4py import MPI
 
 from . import geometry
-from .config import ConfigError
+from .config import FILE_COLUMNS, ConfigError, is_number
 
 BYTES_PER_PARTICLE = {2: 2500, 3: 4200}   # measured 2.45 KB (2D) and 4.15 KB (3D), rounded up
 FIXED_BYTES = 220 * 2 ** 20                # measured 180-200 MB per rank, rounded up
@@ -115,19 +119,11 @@ def command_line_options(args):
     """(name, value) of the PETSc options in a command line (value None for a flag)."""
     pairs = []
     for k, a in enumerate(args):
-        if a.startswith("-") and len(a) > 1 and not _is_number(a):
+        if a.startswith("-") and len(a) > 1 and not is_number(a):
             nxt = args[k + 1] if k + 1 < len(args) else None
-            value = nxt if nxt is not None and (not nxt.startswith("-") or _is_number(nxt)) else None
+            value = nxt if nxt is not None and (not nxt.startswith("-") or is_number(nxt)) else None
             pairs.append((a.lstrip("-"), value))
     return pairs
-
-
-def _is_number(text):
-    try:
-        float(text)
-        return True
-    except ValueError:
-        return False
 
 
 def check_petsc_options(case, petsc_args=()):
@@ -187,8 +183,50 @@ def check_steps(case, force=False):
     return n
 
 
+G0 = 9.80665            # standard gravity [m/s^2], the unit of the motion bound
+MAX_TANK_G = 100.0      # the largest tank acceleration accepted without --force, in g
+MAX_TANK_SPEED = 1480.0 # the largest tank speed accepted without --force [m/s]: sound in water
+
+
+def check_motion(case, force=False):
+    """Refuse a tank motion whose peak acceleration or speed is physically absurd
+    (``--force`` runs it anyway), naming the key and the acceleration in g.
+
+    The bounds: an acceleration of ``MAX_TANK_G`` = 100 g, far above what any tank is
+    driven at (ship motions and sloshing rigs reach about 1 g, seismic design a few g,
+    a road tanker's crash pulse about 30 g), so that every real motion runs; and a speed
+    of ``MAX_TANK_SPEED``, the speed of sound in water, beyond which the water in a tank
+    that changes speed moves too fast for an incompressible model.  An amplitude typed
+    far too large (1e12 m) is refused here, before anything is written, instead of
+    blowing up at step 1 (``TankMotion.peaks``: the bound is on each degree of freedom).
+    """
+    if case.motion.type == "none" or force:
+        return
+    from .motion import TankMotion
+
+    motion = TankMotion(case)
+    m = case.motion
+    for name, (acc, speed, t) in motion.peaks(case.time.t_end).items():
+        if acc <= MAX_TANK_G * G0 and speed <= MAX_TANK_SPEED:
+            continue
+        if m.type == "file":
+            key = "motion.file"
+            what = f"column {[c for c, d in FILE_COLUMNS.items() if d == name][0]} of {m.file}"
+        else:
+            h = getattr(m, name)
+            field = "amplitude" if h is None or h.amplitude > 0 else "rate" if h.rate != 0 else "mean"
+            key = "motion.amplitude" if h is None else f"motion.{name}.{field}"
+            what = f"{name} {field} {m.amplitude if h is None else getattr(h, field):g}"
+        bound = (f"above the {MAX_TANK_G:g} g bound" if acc > MAX_TANK_G * G0 else
+                 f"within {MAX_TANK_G:g} g, but the tank's speed is {speed:.3g} m/s, above {MAX_TANK_SPEED:g} m/s "
+                 f"(sound in water)")
+        raise ConfigError(key, f"{what} gives a peak tank acceleration of {acc / G0:.3g} g ({acc:.3g} m/s^2, "
+                               f"t = {t:.3g} s), {bound}: not a tank motion (--force runs it anyway)")
+
+
 def check(case, comm, force=False, petsc_args=()):
     """Every pre-flight check, in the order of their cost; the same verdict on every rank."""
+    check_motion(case, force)
     check_steps(case, force)
     check_memory(case, comm, force)
     check_petsc_options(case, petsc_args)

@@ -45,6 +45,7 @@ class RunState:
     # not saved: this segment's start and the last checkpoint's step
     t_loop: float = field(default_factory=time.perf_counter)
     last_checkpoint_step: int = -1
+    signal_step: int = 0            # the step a stop signal was seen after, while the run steps on to its checkpoint
 
     def saved(self):
         """The saved fields, for the checkpoint's ``state`` (JSON)."""

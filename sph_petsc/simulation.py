@@ -249,8 +249,11 @@ class Simulation:
                 for m in self.monitors:
                     m.step(self, rs, stats)
                 check_writes(self.comm)   # a full disk stops every rank here, together
-                if signum:
+                if signum and self._stop_here(rs, signum):
                     break
+            if signum and rs.t >= t_end * (1 - 1e-12):   # t_end came first: the run is whole
+                log.info("%s: the run reached t_end before the next preconditioner rebuild", signal.Signals(signum).name)
+                signum = 0
             if rs.last_checkpoint_step != rs.step:   # the end, or the signal's step: continue from here
                 self.save_checkpoint(rs)
             check_writes(self.comm)
@@ -261,6 +264,29 @@ class Simulation:
         for m in self.monitors:
             m.close(self, rs)
         return self._finish(rs, summary, error, signum)
+
+    def _stop_here(self, rs, signum):
+        """Whether a stop signal's checkpoint is written after this step.
+
+        A checkpoint cannot hold the preconditioner, so the run resumed from it rebuilds one
+        at its first step.  With ``solver.pc_reuse > 0`` the run straight through rebuilds
+        only where its reuse rule says so; a checkpoint in between would make the resumed
+        run apply another preconditioner from there on, and agree with the straight run only
+        to the solver tolerance.  So the run keeps stepping until the next solve rebuilds
+        anyway (:meth:`PPESolver.rebuild_due`, the same on every rank): then both runs
+        rebuild at the same step, the resumed one repeats the straight one bit for bit, and
+        the wait is at most ``pc_reuse`` steps (the rule's own limit).  Rebuilding from a
+        stored matrix instead would need the hierarchy's set-up to be reproduced from a
+        matrix that is not the one the straight run's preconditioner was built from.
+        """
+        if self.ppe.rebuild_due():
+            return True
+        if not rs.signal_step:
+            rs.signal_step = rs.step
+            log.info("%s at step %d: stepping on to the next preconditioner rebuild (at most %d steps) before the "
+                     "checkpoint, so that --resume repeats the run bit for bit", signal.Signals(signum).name,
+                     rs.step, self.ppe.pc_reuse)
+        return False
 
     def _start(self, rs):
         """The monitors, the summary's head and the start line; the Numba warm-up."""
@@ -361,6 +387,8 @@ class Simulation:
         })
         if signum:
             summary["signal"] = signal.Signals(signum).name
+            # the step after which the signal was seen (the checkpoint may be a few steps later)
+            summary["signal_step"] = rs.signal_step or rs.step
             summary["resume"] = ("" if self.size == 1 else f"mpirun -n {self.size} ") + \
                 f"python -m sph_petsc --resume {self.out_dir}"
         write_summary(comm, self.out_dir, summary)

@@ -34,7 +34,7 @@ class StopSignals:
     def _handler(self, signum, frame):
         if not self.signum:
             self.signum = signum
-            log.warning("%s: stopping at the end of this step (checkpoint and summary first)",
+            log.warning("%s: stopping at a step boundary (checkpoint and summary first)",
                         signal.Signals(signum).name)
 
     def restore(self):

@@ -25,6 +25,18 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = os.path.join(ROOT, "cases")
 
 
+def pytest_sessionstart(session):
+    """With SPH_PETSC_EXPECT_NO_AVX512=1 (run_tests.sh's third pass) NumPy's AVX-512
+    dispatch must really be off (NPY_DISABLE_CPU_FEATURES), or the pass tests nothing new."""
+    if os.environ.get("SPH_PETSC_EXPECT_NO_AVX512") == "1":
+        from numpy.core._multiarray_umath import __cpu_features__
+
+        on = [k for k in ("AVX512F", "AVX512_SKX") if __cpu_features__.get(k)]
+        if on:
+            raise pytest.UsageError(f"NumPy's AVX-512 dispatch is still on ({', '.join(on)}): "
+                                    f"NPY_DISABLE_CPU_FEATURES={os.environ.get('NPY_DISABLE_CPU_FEATURES')!r}")
+
+
 @pytest.fixture
 def comm():
     return MPI.COMM_WORLD

@@ -1,6 +1,7 @@
 """Generated bad inputs (issue: reliability): mutations of the shipped cases and of --set
 values, drawn by Hypothesis, through what the command line does before the first step
-(``bench/fuzz.py``'s generator and check; the bench runs 5000 and a sample through mpirun).
+(``bench/fuzz.py``'s generator and check, motion records among them; the bench runs 10 000 and
+200 through mpirun).
 Every input is accepted, or refused with a one-line ConfigError: never another exception."""
 
 import os
@@ -19,8 +20,39 @@ from sph_petsc.config import ConfigError, load_case
                                                                    HealthCheck.too_slow])
 @given(st.randoms(use_true_random=False))
 def test_generated_inputs_are_clean(tmp_path, rnd):
-    label, data, sets = mutate(random.Random(rnd.getrandbits(64)))
-    assert check_in_process(data, sets, str(tmp_path)) == "clean", (label, sets, data[:300])
+    label, data, sets, files = mutate(random.Random(rnd.getrandbits(64)))
+    assert check_in_process(data, sets, str(tmp_path), files) == "clean", (label, sets, data[:300], files)
+
+
+def test_mutated_motion_records_reach_the_record_check(tmp_path):
+    """The motion-record mutations are read as records (the case finds its file) and every
+    one is refused or accepted cleanly; most are refused by the record's own checks."""
+    from bench.fuzz import MOTION_CASE, RECORD, mutate_record
+
+    rng = random.Random(7)
+    refused = 0
+    for _ in range(60):
+        label, record = mutate_record(rng)
+        (tmp_path / RECORD).write_bytes(record)
+        try:
+            load_case(str(_copy(MOTION_CASE, tmp_path)))
+        except ConfigError as e:
+            assert e.key == "motion.file" and "\n" not in str(e), (label, str(e))
+            refused += 1
+            continue
+        assert check_in_process(open(MOTION_CASE, "rb").read(), [], str(tmp_path), {RECORD: record}) == "clean"
+    assert refused >= 30
+    # unmutated, the same path accepts the case: the file was found
+    label, data, sets, files = "none", open(MOTION_CASE, "rb").read(), [], {RECORD: open(
+        os.path.join(os.path.dirname(MOTION_CASE), RECORD), "rb").read()}
+    assert check_in_process(data, sets, str(tmp_path), files) == "clean"
+    assert load_case(str(_copy(MOTION_CASE, tmp_path))).motion.type == "file"
+
+
+def _copy(path, tmp_path):
+    out = tmp_path / os.path.basename(path)
+    out.write_bytes(open(path, "rb").read())
+    return out
 
 
 def test_a_mistyped_end_time_is_refused():

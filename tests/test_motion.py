@@ -66,7 +66,10 @@ def test_surge_shorthand_keeps_its_force():
     a, T = case.motion.amplitude, case.motion.period
     w = 2 * np.pi / T
     for t in (0.0, 0.1, 0.77):
-        assert np.array_equal(m.uniform_force(t), np.array([a * w * w * np.sin(w * t), -case.fluid.gravity]))
+        # two computations of sin (math.sin in the motion, np.sin here, which NumPy may send to
+        # AVX-512 code): equal to a few ulp, not bit for bit
+        np.testing.assert_array_max_ulp(m.uniform_force(t), np.array([a * w * w * np.sin(w * t), -case.fluid.gravity]),
+                                        maxulp=4)
     assert not m.rotates
     f = m.force(0.1, np.zeros((3, 2)), np.ones((3, 2)))
     assert f.shape == (3, 2) and np.all(f == m.uniform_force(0.1))
@@ -156,6 +159,73 @@ def test_bad_motion_sections(sets, key):
     with pytest.raises(ConfigError) as e:
         load_case(SLOSH, sets)
     assert e.value.key == key, str(e.value)
+
+
+@pytest.mark.parametrize("sets, key, g", [
+    (["motion.amplitude=1e12"], "motion.amplitude", "3.12e+12 g"),
+    (["motion.amplitude=1e308"], "motion.amplitude", "inf g"),
+    (["motion.amplitude=0", "motion.type=harmonic", "motion.heave={amplitude: 1, period: 0.05}"],
+     "motion.heave.amplitude", "1.61e+03 g"),
+    (["motion.amplitude=0", "motion.type=harmonic", "motion.pitch={amplitude: 30, period: 0.05}"],
+     "motion.pitch.amplitude", "g ("),
+    (["motion.amplitude=0", "motion.type=harmonic", "motion.pitch={amplitude: 0, period: 1, rate: 1e5}"],
+     "motion.pitch.rate", "g ("),
+])
+def test_absurd_motions_are_refused_before_the_run(sets, key, g):
+    """A tank motion whose peak acceleration passes 100 g (or speed the speed of sound in
+    water) is a ConfigError naming the key and the acceleration in g; --force lets it run.
+    A (2 pi / T)^2 for the harmonics: 1e12 m at the seed's period is 3.12e12 g."""
+    from sph_petsc import preflight
+
+    case = load_case(SLOSH, sets)
+    with pytest.raises(ConfigError) as e:
+        preflight.check_motion(case)
+    assert e.value.key == key and g in str(e.value) and "--force" in str(e.value), str(e.value)
+    preflight.check_motion(case, force=True)
+
+
+def test_every_shipped_motion_and_a_large_real_one_pass():
+    """The shipped moving cases, and a violent but real motion (a 2 g surge: 0.1 m at 0.45 s)
+    pass the motion bound; its peak is A w^2 to the sampling's 0.2 %."""
+    import glob
+
+    from sph_petsc import preflight
+
+    moving = [load_case(f) for f in sorted(glob.glob(os.path.join(CASES, "*.yaml")))]
+    moving = [c for c in moving if c.motion.type != "none"]
+    assert len(moving) >= 6
+    for case in moving:
+        preflight.check_motion(case)
+    big = load_case(SLOSH, ["motion.amplitude=0.1", "motion.period=0.45", "time.t_end=200"])
+    preflight.check_motion(big)
+    acc = TankMotion(big).peaks(200)["surge"][0]
+    assert acc == pytest.approx(0.1 * (2 * np.pi / 0.45) ** 2, rel=2e-3) and 1.5 < acc / 9.80665 < 2.5
+
+
+def test_an_absurd_motion_record_is_refused(tmp_path):
+    """A record whose surge jumps 1 km in 0.01 s: refused, naming motion.file and its column."""
+    from sph_petsc import preflight
+
+    t = np.arange(0, 21, 0.01)
+    x = np.where(t > 5, 1000.0, 0.0)
+    write_record(tmp_path / "rec.csv", t, {"x": x}, ",")
+    case = load_case(SLOSH, ["motion.type=file", f"motion.file={tmp_path / 'rec.csv'}", "motion.amplitude=0"])
+    with pytest.raises(ConfigError) as e:
+        preflight.check_motion(case)
+    assert e.value.key == "motion.file" and "column x" in str(e.value) and " g (" in str(e.value)
+
+
+@pytest.mark.serial_only
+@pytest.mark.parametrize("amplitude", ["1e12", "1e308"])
+def test_an_absurd_amplitude_is_one_line_exit_2_and_nothing_written(tmp_path, amplitude):
+    from conftest import run_cli
+
+    out = tmp_path / "run"
+    proc = run_cli([SLOSH, "--out", str(out), "--set", f"motion.amplitude={amplitude}"])
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "motion.amplitude" in lines[0] and " g " in lines[0], \
+        proc.stderr
+    assert not out.exists()
 
 
 # -- runs ----------------------------------------------------------------------------

@@ -103,6 +103,48 @@ def test_resume_on_another_rank_count_agrees_to_round_off(tmp_path):
     assert diffs["pressure"] <= 1e-6 * 1000 * 9.81 * 0.2
 
 
+class _SignalAt:
+    """A stop whose SIGTERM arrives after step ``step`` of ``sim`` (as StopSignals records one)."""
+
+    def __init__(self, step):
+        self.step, self.sim = step, None
+
+    @property
+    def signum(self):
+        return signal.SIGTERM if self.sim is not None and self.sim.rs.step >= self.step else 0
+
+
+def test_a_signal_off_the_reuse_schedule_resumes_bit_for_bit_on_the_defaults(shared_tmp, comm):
+    """The seed's case on its defaults (pc_reuse auto: 20 in 2D), checkpoints every 0.1 s, a
+    SIGTERM after step 150, where the straight run keeps its preconditioner: the run steps
+    on to the step before the next rebuild (at most 20 steps), checkpoints there, and the
+    resumed run ends bit-identical to the straight one."""
+    sets = ["time.t_end=0.3", "output.checkpoint_interval=0.1", "output.snapshots=false"]
+    case = load_case(os.path.join(CASES, "slosh.yaml"), sets)
+    assert case.solver.pc_reuse == "auto" and case.solver.reuse(case.dim) == 20
+    a, b = os.path.join(shared_tmp, "straight"), os.path.join(shared_tmp, "stopped")
+    sa = Simulation(case, comm, a, quiet=True).run()
+    assert sa["status"] == "ok" and sa["ppe_setups"] < sa["steps"] / 5   # reuse in force
+    stop = _SignalAt(150)
+    sim = Simulation(case, comm, b, quiet=True, stop=stop)
+    stop.sim = sim
+    sb = sim.run()
+    assert sb["status"] == "interrupted" and sb["signal_step"] == 150
+    # it stepped on past the signal, to a step whose next solve rebuilds, within pc_reuse steps
+    assert 150 < sb["steps"] <= 170, sb["steps"]
+    assert checkpoint.Checkpoint(checkpoint.latest(b)).step == sb["steps"]
+    ck, resumed = checkpoint.resume_case(b)
+    sc = Simulation(resumed, comm, b, quiet=True, resume=ck).run()
+    assert sc["status"] == "ok" and sc["steps"] == sa["steps"] == 300 and sc["segments"] == 2
+    if comm.Get_rank() == 0:
+        (ca, xa), (cb, xb) = final_state(a), final_state(b)
+        diffs, bits = compare_arrays(xa, xb)
+        assert bits, diffs
+        assert compare_csv(os.path.join(a, "wall_elevation.csv"), os.path.join(b, "wall_elevation.csv"))[2]
+        assert sa["ppe_setups"] == sc["ppe_setups"] and sa["ppe_iterations_mean"] == sc["ppe_iterations_mean"]
+    comm.Barrier()
+
+
 def _mpirun(args, log):
     cmd, env = cli_command(args, 2)
     return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
@@ -132,11 +174,12 @@ def test_a_signal_stops_every_rank_with_a_checkpoint(tmp_path, sig, to, code):
     """Under mpirun -n 2, SIGTERM to the ranks (as a batch system sends it) or SIGINT to one
     rank only: every rank finishes the step, the checkpoint and summary (interrupted, with
     the resume command) are written, the exit code is 128 + N, and nothing hangs.  Resumed,
-    the run ends where the uninterrupted one does, bit for bit (it rebuilds no
-    preconditioner off schedule: pc_reuse 0)."""
+    the run ends where the uninterrupted one does, bit for bit, on the defaults: the
+    preconditioner reused (pc_reuse auto, 20 in 2D), the checkpoint at the step before a
+    rebuild (Simulation._stop_here)."""
     out = tmp_path / "run"
     sets = [a for kv in ["particles.spacing=0.01", "time.t_end=0.4", "output.checkpoint_interval=0",
-                         "solver.pc_reuse=0", "output.progress_interval=0.05"] for a in ("--set", kv)]
+                         "output.progress_interval=0.05"] for a in ("--set", kv)]
     with open(tmp_path / "log", "w") as log:
         p = _mpirun([DAM, "--out", str(out)] + sets, log)
         deadline = time.time() + 120
@@ -153,7 +196,8 @@ def test_a_signal_stops_every_rank_with_a_checkpoint(tmp_path, sig, to, code):
     assert s["status"] == "interrupted" and s["signal"] == sig.name
     assert s["resume"] == f"mpirun -n 2 python -m sph_petsc --resume {out}"
     assert 0 < s["t_final"] < 0.4 and s["checkpoint"] == checkpoint.latest(str(out))
-    assert checkpoint.Checkpoint(s["checkpoint"]).step == s["steps"]
+    assert checkpoint.Checkpoint(s["checkpoint"]).step == s["steps"] and 0 <= s["steps"] - s["signal_step"] <= 20
+    assert s["ppe_setups"] < s["steps"]   # the preconditioner was reused
     if sig == signal.SIGTERM:
         _resume_ends_as_the_straight_run(tmp_path, out, sets)
 
@@ -206,10 +250,10 @@ def test_a_rank_killed_outright_ends_the_job_and_resumes_bit_for_bit(tmp_path, l
     """SIGKILL to one rank (a lost node, the out-of-memory killer): it gets no chance to
     checkpoint.  The job ends on its own within 60 s, under mpirun and under run_mpi.sh;
     --resume continues from the newest complete checkpoint and ends bit-identical to the
-    straight run (pc_reuse 0: the preconditioner is rebuilt every step)."""
+    straight run, on the defaults (the preconditioner reused, pc_reuse auto)."""
     out = tmp_path / "run"
     sets = [a for kv in ["particles.spacing=0.01", "time.t_end=0.3", "output.checkpoint_interval=0.05",
-                         "solver.pc_reuse=0", "output.progress_interval=0.05"] for a in ("--set", kv)]
+                         "output.progress_interval=0.05"] for a in ("--set", kv)]
     args = [DAM, "--out", str(out)] + sets
     with open(tmp_path / "log", "w") as log:
         if launcher == "mpirun":
@@ -275,3 +319,77 @@ def test_a_full_disk_stops_the_run_cleanly(tmp_path, ranks):
             assert json.loads((out / "summary.json").read_text())["status"].startswith("failed: cannot write")
     finally:
         subprocess.run(["umount", str(tmp_path / "disk")], capture_output=True)
+
+
+# -- the resume command line, and checkpoints of earlier versions ----------------------
+
+OLD_3D = os.path.join(ROOT, "tests", "data", "checkpoint_833710e_3d")   # written by 0.3.0+g833710e
+
+
+@pytest.mark.parametrize("argv, ours, petsc", [
+    (["--resume", "RUN", "-pc_type", "SOR"], ["--resume", "RUN"], ["-pc_type", "SOR"]),
+    (["-pc_type", "SOR", "--resume", "RUN"], ["--resume", "RUN"], ["-pc_type", "SOR"]),
+    (["-ksp_monitor", "--resume", "RUN", "-ksp_rtol", "1e-9", "--quiet"], ["--resume", "RUN", "--quiet"],
+     ["-ksp_monitor", "-ksp_rtol", "1e-9"]),
+    (["--resume=RUN", "-pc_type", "run.yaml"], ["--resume=RUN"], ["-pc_type", "run.yaml"]),
+    (["--res", "RUN", "-pc_type", "SOR", "--set", "time.t_end=3"], ["--res", "RUN", "--set", "time.t_end=3"],
+     ["-pc_type", "SOR"]),
+    (["-pc_type", "gamg", "CASE.yaml", "--out", "O"], ["CASE.yaml", "--out", "O"], ["-pc_type", "gamg"]),
+    (["CASE.yaml", "-pc_type", "gamg", "-ksp_atol", "-1"], ["CASE.yaml"], ["-pc_type", "gamg", "-ksp_atol", "-1"]),
+    (["-ksp_monitor", "CASE.yaml"], ["CASE.yaml"], ["-ksp_monitor"]),
+    (["-ksp_view", "-ksp_monitor", "CASE.yml", "--quiet"], ["CASE.yml", "--quiet"], ["-ksp_view", "-ksp_monitor"]),
+])
+def test_petsc_options_are_split_from_ours_in_any_order(argv, ours, petsc):
+    """A word after a PETSc option is its value (PETSc's reading), never the case file,
+    except a .yaml word when no case was named and the line does not resume (then it is
+    the case: ``-ksp_monitor CASE.yaml``).  With --resume every such word is PETSc's."""
+    from sph_petsc.cli import split_arguments
+
+    assert split_arguments(argv) == (ours, petsc, [])
+    assert split_arguments(argv + ["--frobnicate"])[2] == ["--frobnicate"]
+
+
+@pytest.mark.serial_only
+def test_resume_of_an_old_3d_checkpoint_with_petsc_options_in_any_order(tmp_path):
+    """A 3D checkpoint written by 0.3.0+g833710e (before Gauge.y became optional: its case
+    says ``y: -1`` for mid-width, which this version reads as out of the tank) resumes, its
+    gauges at mid-width as before; and --resume takes PETSc options before, between and
+    after its own, the option's value never taken for a case file (the summary names the
+    solver PETSc was given)."""
+    ck = checkpoint.Checkpoint(checkpoint.latest(OLD_3D))
+    assert ck.version is None and [g["y"] for g in ck.case["probes"]["gauges"]] == [-1.0, 0.03]
+    _, case = checkpoint.resume_case(OLD_3D, ["time.t_end=0.02"])
+    assert [g.y for g in case.probes.gauges] == [None, 0.03]
+    orders = [["-pc_type", "jacobi", "--resume", "RUN", "--set", "time.t_end=0.02"],
+              ["--resume", "RUN", "-pc_type", "jacobi", "--set", "time.t_end=0.02"],
+              ["--resume", "RUN", "--set", "time.t_end=0.02", "-pc_type", "jacobi"]]
+    for k, order in enumerate(orders):
+        run = tmp_path / f"run{k}"
+        shutil.copytree(OLD_3D, run)
+        proc = run_cli([str(run) if a == "RUN" else a for a in order] + ["--quiet"])
+        assert proc.returncode == 0, (order, proc.stderr)
+        s = json.loads((run / "summary.json").read_text())
+        assert s["solver"] == "cg+jacobi" and s["steps"] == 10 and s["segments"] == 2, order
+        eta = np.loadtxt(run / "probes.csv", delimiter=",", skiprows=1)
+        assert eta.shape == (3, 3) and np.all(np.abs(eta[:, 1:]) < 1e-3)   # still water, both gauges wet
+        assert checkpoint.Checkpoint(checkpoint.latest(str(run))).version.startswith("0.3")
+
+
+@pytest.mark.serial_only
+def test_a_checkpoint_this_version_cannot_read_names_its_writer(tmp_path):
+    """A checkpoint whose case holds a key this version does not know: one line, exit 2,
+    naming the file and the version that wrote it."""
+    import h5py
+
+    run = tmp_path / "run"
+    shutil.copytree(OLD_3D, run)
+    path = checkpoint.latest(str(run))
+    with h5py.File(path, "r+") as f:
+        st = json.loads(f.attrs["state"])
+        st["case"]["physics"]["retired_key"] = 1
+        f.attrs["state"] = json.dumps(st)
+    proc = run_cli(["--resume", str(run), "--set", "time.t_end=0.02", "--quiet"])
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert os.path.basename(path) in lines[0] and "version 0.3.0+g833710e (summary.json)" in lines[0], lines[0]
+    assert "retired_key" in lines[0]
