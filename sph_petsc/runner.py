@@ -117,14 +117,45 @@ def run_cli(args, ranks=1, timeout=None):
     return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
 
 
+def _descendants(pid):
+    """The pids of every process below ``pid`` (Linux: the parent links in /proc/*/stat)."""
+    children = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as fh:
+                stat = fh.read()
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(")", 1)[1].split()[1])   # the field after the state
+        children.setdefault(ppid, []).append(int(entry))
+    out, todo = [], [pid]
+    while todo:
+        for c in children.get(todo.pop(), ()):
+            out.append(c)
+            todo.append(c)
+    return out
+
+
 def kill_group(proc):
-    """SIGKILL to a job started with ``start_new_session`` and all its processes."""
+    """SIGKILL to a job started with ``start_new_session`` and all its processes.
+
+    Open MPI puts each rank in a process group of its own, so the job's group holds mpirun
+    only: the ranks, found below it first, are killed one by one (else they would live on
+    until they noticed that mpirun is gone, about a second later)."""
     import signal
 
+    below = _descendants(proc.pid)
     try:
         os.killpg(proc.pid, signal.SIGKILL)
     except ProcessLookupError:
         pass
+    for pid in below:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
 
 
 def run_case(case, out, overrides=(), ranks=1, args=(), timeout=None):
