@@ -5,7 +5,7 @@ with decomposition (MPI slabs), neighbors, boundary, output and probes beside it
 turns local CSR arrays into a PETSc MPIAIJ system and knows nothing of SPH.
 """
 
-__version__ = "0.3.0"
+__version__ = "0.3.1"
 
 
 def version():

@@ -51,7 +51,8 @@ def build_parser():
     p.add_argument("case", nargs="?", help="case file (YAML)")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR from its newest checkpoint")
     p.add_argument("--out", help="output directory (default: runs/<case file name>)")
-    p.add_argument("--force", action="store_true", help="run even if the memory estimate exceeds the available memory")
+    p.add_argument("--force", action="store_true", help="run even if the memory estimate exceeds the available memory, "
+                   "the run takes more than 1e9 steps or the tank motion passes 100 g")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a case value, e.g. --set time.t_end=2 (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
