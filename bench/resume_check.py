@@ -28,6 +28,7 @@ import subprocess
 import sys
 import time
 from bench.common import ROOT
+from sph_petsc.runner import mpi_env
 
 
 
@@ -40,7 +41,9 @@ def run(cmd, log, kill_after=None, after_checkpoints=None, run_dir=None):
     newest two are kept)."""
     t0 = time.perf_counter()
     with open(log, "w") as fh:
-        p = subprocess.Popen(cmd, cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
+        # mpi_env: this process has MPI initialised (sph_petsc imports mpi4py), whose
+        # variables would make the nested mpirun fail at once
+        p = subprocess.Popen(cmd, cwd=ROOT, env=mpi_env(), stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
         if kill_after is not None:
             try:
                 p.wait(timeout=kill_after)
@@ -84,7 +87,7 @@ def main(argv=None):
     with open(os.path.join(b, "summary.json")) as fh:
         s1 = json.load(fh)
     rc_b2, wall_b2 = run(mpi + ["--resume", b, "--quiet"], os.path.join(args.out, "resumed_2.log"))
-    cmp = subprocess.run([sys.executable, "-m", "sph_petsc.tools.compare_runs", a, b], cwd=ROOT,
+    cmp = subprocess.run([sys.executable, "-m", "sph_petsc.tools.compare_runs", a, b], cwd=ROOT, env=mpi_env(),
                          capture_output=True, text=True)
     with open(os.path.join(a, "summary.json")) as fh:
         sa = json.load(fh)
