@@ -103,34 +103,38 @@ def mutate_record(rng: random.Random):
             if how == "random":
                 return "motion/bytes", bytes(rng.getrandbits(8) for _ in range(rng.randint(1, 400)))
             return f"motion/{how}", data[:rng.randint(0, len(data))] if how == "cut" else b""
-        if kind == "time" and len(body) > 2:
+        if kind == "time" and len(body) > 2 and body[0] and all(body):
             k = rng.randrange(1, len(body))
-            body[k][0] = body[k - 1][0] if rng.random() < 0.5 else repr(float(body[k - 1][0]) - rng.uniform(0.001, 5))
+            try:
+                body[k][0] = body[k - 1][0] if rng.random() < 0.5 else repr(float(body[k - 1][0]) - rng.uniform(0.001, 5))
+            except ValueError:   # an earlier defect made that cell a word
+                body[k][0] = body[k - 1][0]
         elif kind == "nonfinite" and body:
             r = rng.choice(body)
-            r[rng.randrange(len(r))] = rng.choice(["nan", "inf", "-inf", "NaN"])
+            if r:
+                r[rng.randrange(len(r))] = rng.choice(["nan", "inf", "-inf", "NaN"])
         elif kind == "short":
             keep = rng.choice([0, 1, 2, 3, rng.randrange(4, max(5, len(body)))])
             rows[1:] = body[:keep]
-        elif kind == "column":
+        elif kind == "column" and rows[0]:
             names = rows[0]
             how = rng.randrange(3)
             if how == 0:
                 names[rng.randrange(len(names))] = rng.choice(["heel", "surge", "X", "", "t2", "pitch_deg"])
-            elif how == 1:
+            elif how == 1 and len(names) > 1:
                 names[rng.randrange(1, len(names))] = names[0]
             else:
                 rows[:] = [r[1:] for r in rows]
         elif kind == "cells" and body:
             r = rng.choice(body)
             how = rng.randrange(3)
-            if how == 0:
+            if how == 0 and r:
                 r.pop()
             elif how == 1:
                 r.append("0.0")
-            else:
+            elif r:
                 r[rng.randrange(len(r))] = rng.choice(["x", "1,0", "0x10", "--1", ""])
-        elif kind == "huge" and body:
+        elif kind == "huge" and body and len(rows[0]) > 1:
             c = rng.randrange(1, len(rows[0]))
             for r in body:
                 if c < len(r):

@@ -30,6 +30,9 @@ def test_mutated_motion_records_reach_the_record_check(tmp_path):
     from bench.fuzz import MOTION_CASE, RECORD, mutate_record
 
     rng = random.Random(7)
+    labels = {mutate_record(rng)[0] for _ in range(5000)}   # the generator itself never fails
+    assert {"motion/time", "motion/nonfinite", "motion/short", "motion/column", "motion/cells", "motion/huge",
+            "motion/bytes"} <= labels
     refused = 0
     for _ in range(60):
         label, record = mutate_record(rng)
