@@ -15,9 +15,9 @@ timeout --kill-after=30 1500 "$PYTHON" -m pytest -q -p no:cacheprovider "$@" tes
 # (conftest.py checks that it is off); tests compare two computations to a few ulp only.
 AVX512_OFF="AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL"
 if "$PYTHON" -c 'import sys; from numpy.core._multiarray_umath import __cpu_features__ as f; sys.exit(not f.get("AVX512F"))'; then
-  echo "== serial, NumPy's AVX-512 dispatch off (in-process tests) =="
+  echo "== serial, NumPy's AVX-512 dispatch off (in-process tests and a command-line run) =="
   NPY_DISABLE_CPU_FEATURES="$AVX512_OFF" SPH_PETSC_EXPECT_NO_AVX512=1 timeout --kill-after=30 600 "$PYTHON" -m pytest \
-    -q -p no:cacheprovider -m "not slow and not serial_only and not bench" "$@" tests
+    -q -p no:cacheprovider -m "(not slow and not serial_only and not bench) or avx512_off" "$@" tests
 fi
 echo "== mpirun -n 2 =="
 # python -m mpi4py aborts every rank on an uncaught exception instead of hanging

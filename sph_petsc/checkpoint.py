@@ -210,6 +210,19 @@ def _reason(exc):
     return text[:160]
 
 
+def required_state():
+    """The keys of a checkpoint's ``state`` that a resume reads without a default: the run
+    state's saved fields (sph_petsc.runstate), the simulation's (bounds, counters, PPE)
+    and the outputs' (clock, snapshots, CSV lengths)."""
+    from dataclasses import fields
+
+    from .runstate import RunState
+
+    return [f.name for f in fields(RunState) if f.metadata.get("saved")] + \
+        ["case", "bounds", "rebalances", "migrations", "guard_counts", "phase_seconds", "ppe",
+         "clock", "snap_index", "snapshots", "csv_bytes"]
+
+
 def upgrade_case(raw):
     """A checkpoint's case (a dict) in the keys of this version.
 
@@ -263,6 +276,12 @@ def resume_case(run_dir, overrides=()):
         raise ConfigError("", f"--resume {run_dir}: no readable checkpoint ("
                           + "; ".join(f"{os.path.basename(p)}: {r}" for p, r in skipped) + ")")
     ck.skipped = skipped
+    missing = [k for k in required_state() if k not in ck.state] + \
+        [f"ppe.{k}" for k in ("rows_assembled", "systems", "_layout") if k not in ck.state.get("ppe", {})]
+    if missing:
+        raise ConfigError("", f"--resume {run_dir}: {os.path.basename(ck.path)} was written by "
+                              f"{written_by(ck, run_dir)}, whose state this version cannot continue: it has no "
+                              f"{', '.join(missing)}")
     raw = upgrade_case(json.loads(json.dumps(ck.case)))
     for assignment in overrides:
         key = assignment.split("=", 1)[0].strip()

@@ -82,8 +82,9 @@ def split_arguments(argv):
     value) -- PETSc's own reading, so ``--resume RUN -pc_type SOR`` and ``-pc_type SOR
     --resume RUN`` give PETSc ``-pc_type SOR`` in either order, and nothing of PETSc's is
     ever taken for the case file.  One exception keeps ``-ksp_monitor CASE.yaml`` working:
-    a ``.yaml``/``.yml`` word after a PETSc option, when no case file has been named yet and
-    the command line has no ``--resume``, is the case file.  Tokens of two dashes are ours
+    a ``.yaml``/``.yml`` word after a PETSc option, when no case file has been named yet,
+    no later word ends in ``.yaml`` (``-options_file_yaml petsc.yaml CASE.yaml``) and the
+    command line has no ``--resume``, is the case file.  Tokens of two dashes are ours
     (with the next token as the value of those that take one); an unknown one is returned
     in ``unknown``; ``-h`` is ours.
     """
@@ -111,8 +112,10 @@ def split_arguments(argv):
         elif a.startswith("-") and len(a) > 1 and not is_number(a):
             petsc.append(a)
             nxt = argv[k + 1] if k + 1 < len(argv) else None
-            if nxt is not None and (not nxt.startswith("-") or is_number(nxt)) and not \
-                    (not resuming and not case_seen and nxt.lower().endswith((".yaml", ".yml"))):
+            yaml_case = not resuming and not case_seen and nxt is not None and \
+                nxt.lower().endswith((".yaml", ".yml")) and not any(
+                    t.lower().endswith((".yaml", ".yml")) and not t.startswith("-") for t in argv[k + 2:])
+            if nxt is not None and (not nxt.startswith("-") or is_number(nxt)) and not yaml_case:
                 petsc.append(nxt)
                 k += 1
         else:

@@ -236,6 +236,8 @@ class Motion:
             for n in given:
                 if n not in DOFS_2D:
                     raise ConfigError(f"motion.{n}", f"needs dim 3 (2D takes {', '.join(DOFS_2D)})")
+        if 0 < self.ramp < 1e-6 or self.ramp > 1e6:   # (t_r ** 2 of the ramp would vanish or overflow)
+            raise ConfigError("motion.ramp", f"{self.ramp:g} s: give 0 (no ramp) or 1e-6 to 1e6 s")
         if self.centre and len(self.centre) != case.dim:
             raise ConfigError("motion.centre", f"needs {case.dim} coordinates, got {len(self.centre)}")
         if self.centre and not all(math.isfinite(c) for c in self.centre):

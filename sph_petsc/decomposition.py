@@ -127,6 +127,19 @@ class SlabDecomposition:
         return Particles.concatenate([parts.select(np.nonzero(~leaving)[0]),
                                       Particles.unpack(recv, self.dim)], self.dim)
 
+    def moves_next(self, parts: Particles) -> bool:
+        """Whether the next step's :meth:`migrate` or :meth:`maybe_rebalance` will move
+        particles (collective): the tests they make, on the owned particles as they are now.
+        (Simulation._stop_here: such a step rebuilds the preconditioner in any run.)"""
+        if self.size == 1:
+            return False
+        n = parts.n_owned
+        x0 = parts.x[:n, 0]
+        lo, hi = self.slab
+        if self.comm.allreduce(bool(np.any((x0 < lo - self.skin) | (x0 >= hi + self.skin))), op=MPI.LOR):
+            return True
+        return self.imbalance(self._weights(parts).sum()) > self.imbalance_tol
+
     # -- halo ------------------------------------------------------------------------
     def exchange_halo(self, parts: Particles) -> None:
         """Append as ghosts every partner particle within support + skin of this slab

@@ -208,34 +208,63 @@ class TankMotion:
         A translation q gives |q''| and |q'|; a rotation, at the tank's point farthest from
         the centre (distance r), the Euler and centripetal terms |q''| r + q'^2 r and the
         speed |q'| r: upper bounds of the body force's inertial terms (module docstring)
-        apart from Coriolis, which scales with the flow's own speed.  Sampled: a harmonic
-        at 64 points a period over the ramp and two periods after it (it repeats from
-        there), a record at its knots and the midpoints between them (a cubic spline's
-        second derivative is linear between knots, so its extremes are at knots).
+        apart from Coriolis, which scales with the flow's own speed.  The ramped signal
+        (:meth:`_dof`, on arrays) is sampled densely: 2048 points over the ramp, and a
+        harmonic at 64 points a period over the ramp and two periods after it (it repeats
+        from there); a record at its knots and midpoints and where its second derivative
+        (linear between knots) changes sign, the extremes of its speed.  A value that
+        overflows is infinite.
         """
         size = np.array(self.box_size)
         corners = np.array(np.meshgrid(*[[0.0, s_] for s_ in size])).reshape(len(size), -1).T
         r = float(np.max(np.linalg.norm(corners - self.centre, axis=1)))
+        t_ramp = min(self.ramp_time, t_end)
         out = {}
         for name, sig in self.signals.items():
-            if isinstance(sig, Harmonic):
-                period = 2 * math.pi / sig.w
-                t1 = min(t_end, self.ramp_time + 2 * period)
-                n = int(min(64 * t1 / period, 200_000)) + 2
-                times = np.linspace(0.0, t1, n)
-            else:
-                knots = sig.s.x[(sig.s.x >= 0) & (sig.s.x <= t_end)][:100_000]
-                times = np.sort(np.concatenate([knots, 0.5 * (knots[1:] + knots[:-1]), [0.0, min(t_end, sig.t1)]]))
-            q = np.array([self._dof(name, float(t)) for t in times])
-            with np.errstate(invalid="ignore", over="ignore"):
-                if name in ROTATIONS:
-                    acc, speed = np.abs(q[:, 2]) * r + q[:, 1] ** 2 * r, np.abs(q[:, 1]) * r
+            with np.errstate(all="ignore"):
+                if isinstance(sig, Harmonic):
+                    t1 = min(t_end, self.ramp_time + 4 * math.pi / sig.w) if sig.w > 0 else t_end
+                    n = 64 * t1 * sig.w / (2 * math.pi)
+                    n = int(min(n, 1e6)) + 2 if math.isfinite(n) else 1_000_002
+                    times = np.linspace(0.0, t1, n)
                 else:
-                    acc, speed = np.abs(q[:, 2]), np.abs(q[:, 1])
+                    k = sig.s.x[(sig.s.x >= 0) & (sig.s.x <= t_end)]
+                    d2 = sig.d2(k)
+                    cross = (d2[:-1] * d2[1:]) < 0
+                    roots = k[:-1][cross] - d2[:-1][cross] * np.diff(k)[cross] / np.diff(d2)[cross]
+                    times = np.concatenate([k, 0.5 * (k[1:] + k[:-1]), roots, [0.0, min(t_end, sig.t1)]])
+                if t_ramp > 0:
+                    times = np.concatenate([times, np.linspace(0.0, t_ramp, 2048)])
+                times = np.unique(times)
+                q, dq, ddq = self._dof_arrays(name, times)
+                if name in ROTATIONS:
+                    acc, speed = np.abs(ddq) * r + dq ** 2 * r, np.abs(dq) * r
+                else:
+                    acc, speed = np.abs(ddq), np.abs(dq)
             acc, speed = np.nan_to_num(acc, nan=np.inf), np.nan_to_num(speed, nan=np.inf)
-            k = int(np.argmax(acc))
-            out[name] = (float(acc[k]), float(speed.max()), float(times[k]))
+            j = int(np.argmax(acc))
+            out[name] = (float(acc[j]), float(speed.max()), float(times[j]))
         return out
+
+    def _dof_arrays(self, name, t):
+        """:meth:`_dof` on an array of times (q, q', q'' arrays): the bound check's sampling."""
+        sig = self.signals[name]
+        if isinstance(sig, Harmonic):
+            s = sig.w * t + sig.phase
+            q = sig.mean + sig.rate * t + sig.a * np.sin(s)
+            dq = sig.rate + sig.a * sig.w * np.cos(s)
+            ddq = -sig.a * sig.w * sig.w * np.sin(s)
+        else:
+            tc = np.clip(t, sig.t0, sig.t1)
+            q, dq, ddq = sig.s(tc), sig.d1(tc), sig.d2(tc)
+        if self.ramp_time <= 0:
+            return q, dq, ddq
+        u = np.minimum(t / self.ramp_time, 1.0)
+        inside = t < self.ramp_time
+        rr = np.where(inside, u ** 3 * (10 - 15 * u + 6 * u * u), 1.0)
+        dr = np.where(inside, 30 * u * u * (1 - u) ** 2 / self.ramp_time, 0.0)
+        ddr = np.where(inside, 60 * u * (1 - u) * (1 - 2 * u) / self.ramp_time / self.ramp_time, 0.0)
+        return rr * q, dr * q + rr * dq, ddr * q + 2 * dr * dq + rr * ddq
 
     @property
     def columns(self):

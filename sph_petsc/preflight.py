@@ -35,7 +35,7 @@ import math
 from mpi4py import MPI
 
 from . import geometry
-from .config import FILE_COLUMNS, ConfigError, is_number
+from .config import FILE_COLUMNS, ROTATIONS, ConfigError, is_number
 
 BYTES_PER_PARTICLE = {2: 2500, 3: 4200}   # measured 2.45 KB (2D) and 4.15 KB (3D), rounded up
 FIXED_BYTES = 220 * 2 ** 20                # measured 180-200 MB per rank, rounded up
@@ -193,12 +193,16 @@ def check_motion(case, force=False):
     (``--force`` runs it anyway), naming the key and the acceleration in g.
 
     The bounds: an acceleration of ``MAX_TANK_G`` = 100 g, far above what any tank is
-    driven at (ship motions and sloshing rigs reach about 1 g, seismic design a few g,
-    a road tanker's crash pulse about 30 g), so that every real motion runs; and a speed
-    of ``MAX_TANK_SPEED``, the speed of sound in water, beyond which the water in a tank
-    that changes speed moves too fast for an incompressible model.  An amplitude typed
-    far too large (1e12 m) is refused here, before anything is written, instead of
-    blowing up at step 1 (``TankMotion.peaks``: the bound is on each degree of freedom).
+    driven at (ship motions and sloshing rigs reach about 1 g, seismic design a few g, a
+    road tanker's crash pulse about 30 g), so that every real motion runs and one typed
+    far too large (1e12 m) is refused here instead of blowing up at step 1; and a speed
+    of ``MAX_TANK_SPEED``, the speed of sound in water, which no tank reaches.  The speed
+    enters the tank-frame force only through the rotations (a steady drift changes
+    nothing there): for a translation it is a check for typing errors, not physics.  Each
+    degree of freedom is bounded alone (``TankMotion.peaks``).  The key named: for a
+    harmonic, its period when the same amplitude would pass at a period of 1 s, else its
+    amplitude; its rate when the rate is what fails; ``motion.ramp`` when a held offset
+    (``mean``) is ramped in too fast; for a record, ``motion.file``.
     """
     if case.motion.type == "none" or force:
         return
@@ -207,18 +211,31 @@ def check_motion(case, force=False):
     motion = TankMotion(case)
     m = case.motion
     for name, (acc, speed, t) in motion.peaks(case.time.t_end).items():
-        if acc <= MAX_TANK_G * G0 and speed <= MAX_TANK_SPEED:
+        fast = acc > MAX_TANK_G * G0
+        if not fast and speed <= MAX_TANK_SPEED:
             continue
         if m.type == "file":
             key = "motion.file"
             what = f"column {[c for c, d in FILE_COLUMNS.items() if d == name][0]} of {m.file}"
         else:
             h = getattr(m, name)
-            field = "amplitude" if h is None or h.amplitude > 0 else "rate" if h.rate != 0 else "mean"
-            key = "motion.amplitude" if h is None else f"motion.{name}.{field}"
-            what = f"{name} {field} {m.amplitude if h is None else getattr(h, field):g}"
-        bound = (f"above the {MAX_TANK_G:g} g bound" if acc > MAX_TANK_G * G0 else
-                 f"within {MAX_TANK_G:g} g, but the tank's speed is {speed:.3g} m/s, above {MAX_TANK_SPEED:g} m/s "
+            amp, period, rate, mean = (m.amplitude, m.period, 0.0, 0.0) if h is None else \
+                (h.amplitude, h.period, h.rate, h.mean)
+            unit = math.pi / 180 if name in ROTATIONS and m.angle_unit == "deg" else 1.0
+            lever = max(case.tank.size) if name in ROTATIONS else 1.0
+            w = 2 * math.pi / period
+            at_1s = amp * unit * (2 * math.pi) ** 2 * lever   # its peak at a period of 1 s
+            if amp > 0 and (fast or rate == 0):
+                field = "period" if at_1s <= MAX_TANK_G * G0 < amp * unit * w * w * lever else "amplitude"
+            elif rate != 0:
+                field = "rate"
+            else:
+                field = "ramp" if m.ramp > 0 and mean != 0 else "mean"
+            key = f"motion.{field}" if h is None or field == "ramp" else f"motion.{name}.{field}"
+            what = f"{name} (amplitude {amp:g}, period {period:g} s" + (f", rate {rate:g}" if rate else "") + \
+                (f", mean {mean:g}" if mean else "") + (f", ramp {m.ramp:g} s" if m.ramp else "") + ")"
+        bound = (f"above the {MAX_TANK_G:g} g bound" if fast else
+                 f"within {MAX_TANK_G:g} g, but the tank's speed reaches {speed:.3g} m/s, above {MAX_TANK_SPEED:g} m/s "
                  f"(sound in water)")
         raise ConfigError(key, f"{what} gives a peak tank acceleration of {acc / G0:.3g} g ({acc:.3g} m/s^2, "
                                f"t = {t:.3g} s), {bound}: not a tank motion (--force runs it anyway)")

@@ -46,6 +46,7 @@ class RunState:
     t_loop: float = field(default_factory=time.perf_counter)
     last_checkpoint_step: int = -1
     signal_step: int = 0            # the step a stop signal was seen after, while the run steps on to its checkpoint
+    signal_exact: bool = True       # the signal's checkpoint is on the preconditioner's schedule (Simulation._stop_here)
 
     def saved(self):
         """The saved fields, for the checkpoint's ``state`` (JSON)."""

@@ -104,6 +104,7 @@ class Simulation:
         self.rss_start = resident_bytes()   # interpreter, NumPy, PETSc, Numba: before any particle
         self.resume = Checkpoint(resume) if isinstance(resume, str) else resume
         self.stop = stop
+        self.stop_again = False   # a second stop signal was seen (any rank): _stop_here stops at once
         if self.rank == 0:
             os.makedirs(out_dir, exist_ok=True)
         comm.Barrier()
@@ -181,11 +182,13 @@ class Simulation:
             log.error("fluid particle outside the tank at x = %s, u = %s m/s", np.round(x[k], 4).tolist(),
                       np.round(u[k], 3).tolist())
         signum = self.stop.signum if self.stop else 0
+        again = getattr(self.stop, "again", False)
         mine = np.array([local_speed if math.isfinite(local_speed) else np.inf, float(out), float(signum),
-                         float(spilled)])
-        every = np.empty((self.size, 4))
+                         float(spilled), float(again)])
+        every = np.empty((self.size, 5))
         self.comm.Allgather(mine, every)
         self.rs.n_spilled += int(every[:, 3].sum())
+        self.stop_again = bool(every[:, 4].max())   # a second signal on any rank: stop now
         top = every[:, :3].max(axis=0)
         return top[0], bool(top[1]), int(top[2])
 
@@ -265,27 +268,42 @@ class Simulation:
             m.close(self, rs)
         return self._finish(rs, summary, error, signum)
 
-    def _stop_here(self, rs, signum):
-        """Whether a stop signal's checkpoint is written after this step.
+    # a signal's checkpoint waits at most this many times pc_reuse steps (see _stop_here)
+    SIGNAL_WAIT_FACTOR = 4
 
-        A checkpoint cannot hold the preconditioner, so the run resumed from it rebuilds one
-        at its first step.  With ``solver.pc_reuse > 0`` the run straight through rebuilds
-        only where its reuse rule says so; a checkpoint in between would make the resumed
-        run apply another preconditioner from there on, and agree with the straight run only
-        to the solver tolerance.  So the run keeps stepping until the next solve rebuilds
-        anyway (:meth:`PPESolver.rebuild_due`, the same on every rank): then both runs
-        rebuild at the same step, the resumed one repeats the straight one bit for bit, and
-        the wait is at most ``pc_reuse`` steps (the rule's own limit).  Rebuilding from a
-        stored matrix instead would need the hierarchy's set-up to be reproduced from a
-        matrix that is not the one the straight run's preconditioner was built from.
+    def _stop_here(self, rs, signum):
+        """Whether a stop signal's checkpoint is written after this step (collective).
+
+        A checkpoint cannot hold the preconditioner, so the run resumed from it builds a new
+        one (a new KSP, and the particles renumbered: :meth:`PPESolver.restore`) at its
+        first step.  With ``solver.pc_reuse > 0`` the run straight through does exactly
+        that only where a rebuild is due anyway: where its reuse rule expires
+        (:meth:`PPESolver.rebuild_due`) or where particles migrate or the slabs rebalance
+        (:meth:`SlabDecomposition.moves_next`; the scheme renumbers and rebuilds then,
+        ``SMACScheme.exchange``).  A checkpoint anywhere else would make the resumed run
+        apply another preconditioner from there on, and agree with the straight run only
+        to the solver tolerance.  So the run steps on until the next step is such a step:
+        then both runs build the same preconditioner from the same rows, and the resumed
+        run repeats the straight one bit for bit.  The wait is at most ``pc_reuse`` steps
+        (the rule's own limit) unless a spill, the one rebuild neither test foresees,
+        restarts that count; it is cut at ``SIGNAL_WAIT_FACTOR`` x ``pc_reuse`` steps, or by a
+        second signal, with a checkpoint off the schedule (the resume then agrees to the
+        solver tolerance).  Rebuilding the same hierarchy from a stored matrix instead would
+        store a matrix per checkpoint and still depend on hypre rebuilding bit for bit.
         """
-        if self.ppe.rebuild_due():
+        if self.ppe.rebuild_due() or self.decomp.moves_next(self.parts):
             return True
         if not rs.signal_step:
             rs.signal_step = rs.step
             log.info("%s at step %d: stepping on to the next preconditioner rebuild (at most %d steps) before the "
-                     "checkpoint, so that --resume repeats the run bit for bit", signal.Signals(signum).name,
-                     rs.step, self.ppe.pc_reuse)
+                     "checkpoint, so that --resume repeats the run bit for bit (a second signal stops at once)",
+                     signal.Signals(signum).name, rs.step, self.ppe.pc_reuse)
+        if self.stop_again or rs.step - rs.signal_step >= self.SIGNAL_WAIT_FACTOR * self.ppe.pc_reuse:
+            log.warning("checkpoint at step %d, off the preconditioner's rebuild schedule (%s): --resume will agree "
+                        "with a run straight through to the solver tolerance, not bit for bit", rs.step,
+                        "a second signal" if self.stop_again else f"{rs.step - rs.signal_step} steps waited")
+            rs.signal_exact = False
+            return True
         return False
 
     def _start(self, rs):
@@ -389,6 +407,7 @@ class Simulation:
             summary["signal"] = signal.Signals(signum).name
             # the step after which the signal was seen (the checkpoint may be a few steps later)
             summary["signal_step"] = rs.signal_step or rs.step
+            summary["signal_checkpoint_exact"] = rs.signal_exact   # on the preconditioner's schedule
             summary["resume"] = ("" if self.size == 1 else f"mpirun -n {self.size} ") + \
                 f"python -m sph_petsc --resume {self.out_dir}"
         write_summary(comm, self.out_dir, summary)

@@ -129,7 +129,7 @@ def test_set_overrides_and_validates(tmp_path):
 def test_cli_bad_input_exit_2(tmp_path, args, key, words, ranks):
     """Bad input through the command line: exit 2, one line naming the key (or option), no
     traceback, and no output directory, on 1 and 2 ranks.  One case-file class on each rank
-    count (the rest are in-process above, and all 44 in bench/bad_inputs.py), and every
+    count (the rest are in-process above, and all 62 in bench/bad_inputs.py), and every
     class that only the command line meets: memory, PETSc's verdict, the options."""
     out = tmp_path / "o"
     r = run_cli([os.path.join(CASES, "hydrostatic.yaml"), "--out", str(out)] + args, ranks=ranks, timeout=120)

@@ -154,8 +154,11 @@ def test_bad_motion_files_are_one_line_errors(tmp_path, text, message):
     (["motion.centre=[0.1]"], "motion.centre"),
     (["motion.pitch={amplitude: 1, period: 0}", "motion.type=harmonic"], "motion.pitch.period"),
     (["motion.type=file", "motion.file=/nonexistent/rec.csv"], "motion.file"),
+    (["motion.ramp=1e-308"], "motion.ramp"),
+    (["motion.ramp=1e308"], "motion.ramp"),
 ])
 def test_bad_motion_sections(sets, key):
+    """(and a ramp that is neither 0 nor 1e-6 to 1e6 s: its t_r^2 would vanish or overflow)"""
     with pytest.raises(ConfigError) as e:
         load_case(SLOSH, sets)
     assert e.value.key == key, str(e.value)
@@ -164,17 +167,28 @@ def test_bad_motion_sections(sets, key):
 @pytest.mark.parametrize("sets, key, g", [
     (["motion.amplitude=1e12"], "motion.amplitude", "3.12e+12 g"),
     (["motion.amplitude=1e308"], "motion.amplitude", "inf g"),
+    (["motion.period=1e-308"], "motion.period", "inf g"),
+    (["motion.amplitude=50", "motion.period=0.5"], "motion.amplitude", "805 g"),
     (["motion.amplitude=0", "motion.type=harmonic", "motion.heave={amplitude: 1, period: 0.05}"],
-     "motion.heave.amplitude", "1.61e+03 g"),
+     "motion.heave.period", "1.61e+03 g"),
+    # 30 deg at 0.05 s, at the corner 0.93 m from the bottom centre: (30 pi/180) w^2 r + ...
     (["motion.amplitude=0", "motion.type=harmonic", "motion.pitch={amplitude: 30, period: 0.05}"],
-     "motion.pitch.amplitude", "g ("),
+     "motion.pitch.period", "785 g"),
+    # a steady spin of 1e5 deg/s: centripetal w^2 r = (1745 rad/s)^2 x 0.93 m
     (["motion.amplitude=0", "motion.type=harmonic", "motion.pitch={amplitude: 0, period: 1, rate: 1e5}"],
-     "motion.pitch.rate", "g ("),
+     "motion.pitch.rate", "2.89e+05 g"),
+    # a 30 deg heel ramped in over 10 ms: the smooth step's r'' (5.77 / t_r^2) x 0.52 rad x 0.93 m
+    (["motion.amplitude=0", "motion.type=harmonic", "motion.pitch={amplitude: 0, period: 1, mean: 30}",
+      "motion.ramp=0.01"], "motion.ramp", "3.09e+03 g"),
+    # a drift at 2000 m/s: no acceleration, but faster than sound in water
+    (["motion.amplitude=0", "motion.type=harmonic", "motion.surge={amplitude: 0, period: 1, rate: 2000}"],
+     "motion.surge.rate", "2e+03 m/s"),
 ])
 def test_absurd_motions_are_refused_before_the_run(sets, key, g):
     """A tank motion whose peak acceleration passes 100 g (or speed the speed of sound in
     water) is a ConfigError naming the key and the acceleration in g; --force lets it run.
-    A (2 pi / T)^2 for the harmonics: 1e12 m at the seed's period is 3.12e12 g."""
+    A (2 pi / T)^2 for the harmonics: 1e12 m at the seed's period is 3.12e12 g.  The key is
+    the period where the amplitude would pass at a period of 1 s."""
     from sph_petsc import preflight
 
     case = load_case(SLOSH, sets)
@@ -200,6 +214,30 @@ def test_every_shipped_motion_and_a_large_real_one_pass():
     preflight.check_motion(big)
     acc = TankMotion(big).peaks(200)["surge"][0]
     assert acc == pytest.approx(0.1 * (2 * np.pi / 0.45) ** 2, rel=2e-3) and 1.5 < acc / 9.80665 < 2.5
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_motion_peaks_match_a_dense_sampling(seed):
+    """TankMotion.peaks against the largest |q''| (and |q''| r + q'^2 r for a rotation) of
+    the scalar _dof the run uses, sampled every 20 us over the whole run: random harmonics
+    with phase, mean, ramp, and a run shorter than a period.  Within 1 %, never below by more."""
+    rng = np.random.default_rng(seed)
+    T = rng.uniform(0.3, 2.0)
+    sets = ["motion.amplitude=0", "motion.type=harmonic", f"motion.ramp={rng.choice([0.0, rng.uniform(0.05, 1.0)])}",
+            f"motion.heave={{amplitude: {rng.uniform(0.001, 0.05)}, period: {T}, phase: {rng.uniform(0, 360)}}}",
+            f"motion.pitch={{amplitude: {rng.uniform(0.5, 8)}, period: {rng.uniform(0.3, 2)}, "
+            f"phase: {rng.uniform(0, 360)}, mean: {rng.uniform(-5, 5)}}}",
+            f"time.t_end={rng.choice([0.2 * T, 3.0])}"]
+    case = load_case(SLOSH, sets)
+    m = TankMotion(case)
+    got = m.peaks(case.time.t_end)
+    r = np.hypot(0.4, 0.84)   # the corner farthest from the bottom centre
+    t = np.arange(0.0, case.time.t_end, 2e-5)
+    for name in ("heave", "pitch"):
+        q = np.array([m._dof(name, float(x)) for x in t])
+        dense = np.abs(q[:, 2]) * r + q[:, 1] ** 2 * r if name == "pitch" else np.abs(q[:, 2])
+        assert got[name][0] == pytest.approx(dense.max(), rel=1e-2), (name, sets)
+        assert got[name][0] >= dense.max() * (1 - 2e-3)
 
 
 def test_an_absurd_motion_record_is_refused(tmp_path):

@@ -104,14 +104,39 @@ def test_resume_on_another_rank_count_agrees_to_round_off(tmp_path):
 
 
 class _SignalAt:
-    """A stop whose SIGTERM arrives after step ``step`` of ``sim`` (as StopSignals records one)."""
+    """A stop whose SIGTERM arrives after step ``step`` of ``sim`` (as StopSignals records
+    one), and a second one after step ``again_step``."""
 
-    def __init__(self, step):
-        self.step, self.sim = step, None
+    def __init__(self, step, again_step=None):
+        self.step, self.again_step, self.sim = step, again_step, None
 
     @property
     def signum(self):
         return signal.SIGTERM if self.sim is not None and self.sim.rs.step >= self.step else 0
+
+    @property
+    def again(self):
+        return self.again_step is not None and self.sim is not None and self.sim.rs.step >= self.again_step
+
+
+def _signalled(case, comm, out, stop):
+    sim = Simulation(case, comm, out, quiet=True, stop=stop)
+    stop.sim = sim
+    return sim.run()
+
+
+def test_a_signal_stops_at_once_without_reuse_or_on_a_second_signal(shared_tmp, comm):
+    """In 3D (pc_reuse auto: 0) the signal's step is the checkpoint's; in 2D a second signal
+    cuts the wait short, and the summary says that checkpoint is off the schedule."""
+    case = load_case(os.path.join(CASES, "hydrostatic_3d.yaml"), ["time.t_end=0.02", "output.snapshots=false"])
+    assert case.solver.reuse(case.dim) == 0
+    s = _signalled(case, comm, os.path.join(shared_tmp, "3d"), _SignalAt(3))
+    assert s["status"] == "interrupted" and s["steps"] == s["signal_step"] == 3 and s["signal_checkpoint_exact"]
+    case = load_case(os.path.join(CASES, "slosh.yaml"), ["time.t_end=0.3", "output.snapshots=false",
+                                                            "output.checkpoint_interval=0.1"])
+    s = _signalled(case, comm, os.path.join(shared_tmp, "2d"), _SignalAt(150, again_step=152))
+    assert s["status"] == "interrupted" and s["signal_step"] == 150 and s["steps"] == 152
+    assert not s["signal_checkpoint_exact"]
 
 
 def test_a_signal_off_the_reuse_schedule_resumes_bit_for_bit_on_the_defaults(shared_tmp, comm):
@@ -125,11 +150,8 @@ def test_a_signal_off_the_reuse_schedule_resumes_bit_for_bit_on_the_defaults(sha
     a, b = os.path.join(shared_tmp, "straight"), os.path.join(shared_tmp, "stopped")
     sa = Simulation(case, comm, a, quiet=True).run()
     assert sa["status"] == "ok" and sa["ppe_setups"] < sa["steps"] / 5   # reuse in force
-    stop = _SignalAt(150)
-    sim = Simulation(case, comm, b, quiet=True, stop=stop)
-    stop.sim = sim
-    sb = sim.run()
-    assert sb["status"] == "interrupted" and sb["signal_step"] == 150
+    sb = _signalled(case, comm, b, _SignalAt(150))
+    assert sb["status"] == "interrupted" and sb["signal_step"] == 150 and sb["signal_checkpoint_exact"]
     # it stepped on past the signal, to a step whose next solve rebuilds, within pc_reuse steps
     assert 150 < sb["steps"] <= 170, sb["steps"]
     assert checkpoint.Checkpoint(checkpoint.latest(b)).step == sb["steps"]
@@ -338,18 +360,29 @@ OLD_3D = os.path.join(ROOT, "tests", "data", "checkpoint_833710e_3d")   # writte
     (["CASE.yaml", "-pc_type", "gamg", "-ksp_atol", "-1"], ["CASE.yaml"], ["-pc_type", "gamg", "-ksp_atol", "-1"]),
     (["-ksp_monitor", "CASE.yaml"], ["CASE.yaml"], ["-ksp_monitor"]),
     (["-ksp_view", "-ksp_monitor", "CASE.yml", "--quiet"], ["CASE.yml", "--quiet"], ["-ksp_view", "-ksp_monitor"]),
+    (["-options_file_yaml", "petsc.yaml", "CASE.yaml"], ["CASE.yaml"], ["-options_file_yaml", "petsc.yaml"]),
+    (["CASE.yaml", "--set=time.t_end=1", "--out=O", "-ksp_monitor"], ["CASE.yaml", "--set=time.t_end=1", "--out=O"],
+     ["-ksp_monitor"]),
+    (["--resume", "RUN", "-ksp_converged_reason"], ["--resume", "RUN"], ["-ksp_converged_reason"]),
+    (["-h"], ["-h"], []),
+    (["--", "-odd.yaml"], ["--", "-odd.yaml"], []),
 ])
 def test_petsc_options_are_split_from_ours_in_any_order(argv, ours, petsc):
     """A word after a PETSc option is its value (PETSc's reading), never the case file,
     except a .yaml word when no case was named and the line does not resume (then it is
     the case: ``-ksp_monitor CASE.yaml``).  With --resume every such word is PETSc's."""
-    from sph_petsc.cli import split_arguments
+    from sph_petsc.cli import build_parser, split_arguments
 
     assert split_arguments(argv) == (ours, petsc, [])
-    assert split_arguments(argv + ["--frobnicate"])[2] == ["--frobnicate"]
+    if "--" not in argv:   # (after a bare --, every word is positional)
+        assert split_arguments(argv + ["--frobnicate"])[2] == ["--frobnicate"]
+    if "-h" not in ours:   # what argparse then makes of ours: the case or the run directory, never SOR
+        args = build_parser().parse_args(ours)
+        assert (args.case or args.resume) in ("RUN", "CASE.yaml", "CASE.yml", "-odd.yaml"), args
 
 
 @pytest.mark.serial_only
+@pytest.mark.avx512_off
 def test_resume_of_an_old_3d_checkpoint_with_petsc_options_in_any_order(tmp_path):
     """A 3D checkpoint written by 0.3.0+g833710e (before Gauge.y became optional: its case
     says ``y: -1`` for mid-width, which this version reads as out of the tank) resumes, its
@@ -393,3 +426,13 @@ def test_a_checkpoint_this_version_cannot_read_names_its_writer(tmp_path):
     assert proc.returncode == 2 and len(lines) == 1, proc.stderr
     assert os.path.basename(path) in lines[0] and "version 0.3.0+g833710e (summary.json)" in lines[0], lines[0]
     assert "retired_key" in lines[0]
+    # a state without a key this version reads (as a future or past format might be)
+    with h5py.File(path, "r+") as f:
+        st = json.loads(f.attrs["state"])
+        del st["case"]["physics"]["retired_key"], st["migrations"], st["ppe"]["systems"]
+        f.attrs["state"] = json.dumps(st)
+        f.attrs["version"] = "0.9.0"
+    proc = run_cli(["--resume", str(run), "--set", "time.t_end=0.02", "--quiet"])
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert "written by version 0.9.0" in lines[0] and "migrations, ppe.systems" in lines[0], lines[0]
