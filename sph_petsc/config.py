@@ -448,6 +448,8 @@ class Case:
             raise ConfigError("time.dt", f"{self.time.dt} must be > 0 or auto")
         if not self.time.t_end > 0:
             raise ConfigError("time.t_end", f"{self.time.t_end} must be > 0")
+        if not self.time.adaptive and self.time.dt > self.time.t_end:   # one step past the end: a typing error
+            raise ConfigError("time.dt", f"{self.time.dt:g} s is longer than the run (time.t_end {self.time.t_end:g} s)")
         self.motion.validate(self)
         if self.gate.speed > 0:
             if not self.fill.length:

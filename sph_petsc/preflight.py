@@ -111,7 +111,10 @@ def _ksp_accepts(options_scope):
     except PETSc.Error:
         return False
     finally:
-        ksp.destroy()
+        try:   # a set-up that failed half-way can fail again in its destroy (hypre, strong_threshold 1e308)
+            ksp.destroy()
+        except PETSc.Error:
+            pass
         A.destroy()
 
 
