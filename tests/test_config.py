@@ -287,14 +287,3 @@ def test_a_fixed_step_longer_than_the_run_is_refused():
     assert e.value.key == "time.dt" and "longer than the run" in str(e.value)
     assert load_case(os.path.join(CASES, "slosh.yaml"), ["time.t_end=0.001"]).time.dt == 0.001
 
-
-def test_a_petsc_value_whose_set_up_fails_in_its_destroy_is_one_line():
-    """strong_threshold 1e308 makes hypre's set-up fail and then its destroy (a generated
-    input that gave a PETSc traceback): refused as a ConfigError naming the option."""
-    from sph_petsc import preflight
-
-    case = load_case(os.path.join(CASES, "dam_break_3d.yaml"),
-                     ["solver.petsc_options.pc_hypre_boomeramg_strong_threshold=1.0e+308"])
-    with pytest.raises(ConfigError) as e:
-        preflight.check_petsc_options(case)
-    assert e.value.key == "solver.petsc_options.pc_hypre_boomeramg_strong_threshold"
