@@ -10,7 +10,7 @@ MODULE=sph_petsc
 if [ "${1:-}" = "-m" ]; then MODULE="$2"; shift 2; fi
 source "$ROOT/tools/ensure_env.sh"
 # SIGTERM or SIGINT to this script goes straight to the ranks, which finish their step,
-# write a checkpoint and summary.json and exit with 128 + the signal (sph_petsc.stop)
+# write a checkpoint and summary.json and exit with 128 + the signal (sph_petsc.core.stop)
 mpirun -n "$NP" --bind-to none --quiet "$PYTHON" -m "$MODULE" "$@" &
 MPIRUN=$!
 GOT=0

@@ -16,7 +16,7 @@ short runs, for CI):
   Z_sim - Z_exp (Z = x_front / a) over the Martin & Moyce (1952) points,
   ``bench/data/dambreak2d_martin_moyce1952_front.csv`` (a copy of the project's
   ``shared/data`` file), no time shift; the front is the far edge of the furthest column of
-  water at least 2 dx deep (``sph_petsc.probes.surge_front``), with the adaptive step.  A second error, ``front_rms_gate_shift``,
+  water at least 2 dx deep (``sph_petsc.sph.probes.surge_front``), with the adaptive step.  A second error, ``front_rms_gate_shift``,
   delays the simulation by T = 0.175, the gate-removal lag quoted in the data file's header
   from the literature (a fixed, published value: nothing is fitted).
 
@@ -34,9 +34,8 @@ import tempfile
 import numpy as np
 
 from bench.common import ROOT, write_results
-from sph_petsc.analysis import extract, front_record, hydrostatic_error, record_error, reference_points, snapshots, \
-    wall_elevation
-from sph_petsc.runner import run_case
+from sph_petsc.post.analysis import extract, front_record, hydrostatic_error, record_error, reference_points, snapshots, wall_elevation
+from sph_petsc.run.runner import run_case
 
 # a copy of ../shared/data/dambreak2d_martin_moyce1952_front.csv (its header cites the source)
 DATA = os.path.join(ROOT, "bench", "data", "dambreak2d_martin_moyce1952_front.csv")

@@ -3,7 +3,7 @@
     .venv/bin/python -m bench amg_cost [--ranks 1 2] [--sizes 20 40 56 80 160] [--repeat 6]
 
 For 2D five-point Poisson matrices (m x m grid, a small shift so that the matrix is
-definite) with the solver's defaults (:class:`sph_petsc.ppe.PPESolver`: BoomerAMG with
+definite) with the solver's defaults (:class:`sph_petsc.parallel.ppe.PPESolver`: BoomerAMG with
 PMIS and ext+i), on each rank count: the median time of a preconditioner set-up (a new
 KSP each time) and the mean time of one V-cycle (``PCApply``), in total and per row.  It
 tells whether the PPE's cost at the slosh case's size (3162 rows) is a fixed overhead or
@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from sph_petsc.runner import mpi_env, mpirun
+from sph_petsc.run.runner import mpi_env, mpirun
 from bench.common import ROOT
 
 
@@ -42,7 +42,7 @@ def worker(sizes, repeat):
     petsc4py.init([])
     from mpi4py import MPI
 
-    from sph_petsc.ppe import PPESolver
+    from sph_petsc.parallel.ppe import PPESolver
 
     comm = MPI.COMM_WORLD
     out = []

@@ -7,7 +7,7 @@ slip, the fluid-fluid collision guard, the wall-contact guard, the density relax
 free-surface threshold, the shifting.  For each: the arrival at the wave gauges H1 and H2
 (the first time the water height exceeds 1 cm) and at the P1 wall sensor (p > 500 Pa),
 against the experiment's 0.194 s, 0.358 s and 0.393 s; and when the surge front, the far edge
-of the furthest column of water 1 or 2 spacings deep (``sph_petsc.probes.surge_front``, in
+of the furthest column of water 1 or 2 spacings deep (``sph_petsc.sph.probes.surge_front``, in
 snapshots every 5 ms), passes H1: a front much earlier than the gauge's 1 cm would mean
 the late arrival is the thin front's, not the flow's.  A candidate that explains the late
 arrival moves it by tens of milliseconds.  Writes OUT/arrival.md and .json.
@@ -18,10 +18,10 @@ import os
 import numpy as np
 
 from bench.study import STEPS, WALL, Column, Study, Variant
-from sph_petsc.analysis import first_impact, sensor_record, snapshots, summary
-from sph_petsc.output import read_series
-from sph_petsc.particles import FLUID
-from sph_petsc.probes import surge_front
+from sph_petsc.post.analysis import first_impact, sensor_record, snapshots, summary
+from sph_petsc.io.output import read_series
+from sph_petsc.core.particles import FLUID
+from sph_petsc.sph.probes import surge_front
 
 EXPERIMENT = {"H1": 0.194, "H2": 0.358, "P1": 0.393}   # bench/results/spheric_test2*.md (the data's arrivals)
 CANDIDATES = [

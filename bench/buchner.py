@@ -4,7 +4,7 @@
 
 ``cases/dam_break_buchner_2d.yaml`` (the Colagrossi & Landrini set-up, H = 0.6 m) at each
 spacing, one run at a time.  For the sensors P1 and P2 on the right wall, each record is
-sampled as the sensor would (bin means at its rate, ``sph_petsc.analysis.bin_means``),
+sampled as the sensor would (bin means at its rate, ``sph_petsc.post.analysis.bin_means``),
 made dimensionless (p / rho g H against t sqrt(g / H)) and compared over the span of the
 experiment's digitised record (``bench/data/dambreak2d_buchner2002_wallpressure_P*.csv``):
 the peak, the impulse (the integral of p* over the span) and the RMS of the difference (at
@@ -19,7 +19,7 @@ import numpy as np
 
 from bench.common import ROOT
 from bench.study import STEPS, WALL, Study, Variant, metric_columns
-from sph_petsc.analysis import bin_means, reference_points, sensor_record
+from sph_petsc.post.analysis import bin_means, reference_points, sensor_record
 
 H, G = 0.6, 9.81
 DATA = {p: os.path.join(ROOT, "bench", "data", f"dambreak2d_buchner2002_wallpressure_{p}.csv") for p in ("P1", "P2")}

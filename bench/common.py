@@ -1,12 +1,12 @@
 """What the benchmarks share: the repository root, the markdown table of a run's phases,
-and writing a result table.  Runs are started through :mod:`sph_petsc.runner` and
-measured with :mod:`sph_petsc.analysis` (median run, phase rows and shares)."""
+and writing a result table.  Runs are started through :mod:`sph_petsc.run.runner` and
+measured with :mod:`sph_petsc.post.analysis` (median run, phase rows and shares)."""
 
 import json
 import os
 
-from sph_petsc.analysis import phase_row
-from sph_petsc.timing import PHASES
+from sph_petsc.post.analysis import phase_row
+from sph_petsc.core.timing import PHASES
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "bench", "results")

@@ -5,7 +5,7 @@
 
 A worker runs the case on ``--ranks`` MPI ranks with its own settings (no snapshots) to
 ``--t0`` seconds, then times ``--steps`` further steps by phase (the PETSc log stages of
-:mod:`sph_petsc.timing`, max over ranks), and counts the work of those steps: particles
+:mod:`sph_petsc.core.timing`, max over ranks), and counts the work of those steps: particles
 (owned + ghosts), neighbour pairs, PPE rows and non-zeros, CG iterations and
 preconditioner set-ups.  On the state reached it then measures, alone and with nothing
 else running, what the same data costs at least on this machine:
@@ -36,7 +36,7 @@ import subprocess
 import tempfile
 import time
 
-from sph_petsc.runner import mpi_env, mpirun
+from sph_petsc.run.runner import mpi_env, mpirun
 from bench.common import ROOT
 
 PASSES = 5
@@ -64,9 +64,9 @@ def worker(case_name, t0, steps, out):
     from numba import njit
     from petsc4py import PETSc
 
-    from sph_petsc.config import load_case
-    from sph_petsc.simulation import Simulation
-    from sph_petsc.timing import PHASES
+    from sph_petsc.config.case import load_case
+    from sph_petsc.run.simulation import Simulation
+    from sph_petsc.core.timing import PHASES
 
     comm = MPI.COMM_WORLD
     case = load_case(os.path.join(ROOT, "cases", f"{case_name}.yaml"),
@@ -74,7 +74,7 @@ def worker(case_name, t0, steps, out):
     sim = Simulation(case, comm, os.path.join(out, "run"), quiet=True)
     sc, ppe = sim.scheme, sim.ppe
     sc.warmup(sim.parts)
-    from sph_petsc.timestep import stable_dt
+    from sph_petsc.physics.timestep import stable_dt
 
     h, nu = case.particles.h, case.fluid.viscosity
 

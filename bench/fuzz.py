@@ -218,8 +218,8 @@ def check_in_process(data, sets, tmp, files=None):
     """'clean', or the class of the failure: load the case and run the pre-flight checks."""
     from mpi4py import MPI
 
-    from sph_petsc import preflight
-    from sph_petsc.config import ConfigError, load_case
+    from sph_petsc.run import preflight
+    from sph_petsc.config.case import ConfigError, load_case
 
     path = _write_input(tmp, "case.yaml", data, files)
     try:
@@ -234,7 +234,7 @@ def check_in_process(data, sets, tmp, files=None):
 
 def check_cli(data, sets, tmp, files=None):
     """'clean', or the class of the failure, through mpirun -n 1 python -m sph_petsc."""
-    from sph_petsc.runner import run_cli
+    from sph_petsc.run.runner import run_cli
 
     path = _write_input(tmp, "cli_case.yaml", data, files)
     out = os.path.join(tmp, "out")
@@ -266,7 +266,7 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
     args = ap.parse_args(argv)
-    from sph_petsc.runner import ensure_petsc4py
+    from sph_petsc.run.runner import ensure_petsc4py
 
     ensure_petsc4py()
     import petsc4py

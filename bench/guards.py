@@ -2,7 +2,7 @@
 
     .venv/bin/python -m bench guards [--ranks 2] [--only NAME ...] [--out bench/results]
 
-The guards (``sph_petsc.operators.fluid_contact``, ``operators.wall_contact`` (which also
+The guards (``sph_petsc.sph.operators.fluid_contact``, ``operators.wall_contact`` (which also
 limits the shift), ``boundary.keep_out_of_solids``) act where the PPE cannot: between
 free-surface particles, which carry p = 0, and at walls that a particle reaches within one
 step.  For each case below this runs
@@ -25,13 +25,13 @@ import argparse
 import os
 import tempfile
 
-from sph_petsc.runner import run_case
+from sph_petsc.run.runner import run_case
 
 from bench.common import ROOT, write_results
 
 from bench.accuracy import err_dam_break
 from bench.buchner import loads
-from sph_petsc.analysis import bin_means, first_impact, sensor_record
+from sph_petsc.post.analysis import bin_means, first_impact, sensor_record
 
 CASES = {
     "dam_break_2d": dict(file="dam_break_2d.yaml", overrides=["time.output_interval=0.005", "time.t_end=0.22"],

@@ -4,7 +4,7 @@
     .venv/bin/python -m bench headline --rtols 1e-7 1e-8 1e-9     (ensembles)
 
 ``cases/slosh.yaml`` (3162 particles, 20 s) run through the CLI, one run at a time, without
-snapshots: at the seed's Δt = 1e-3 s and with the adaptive step (``sph_petsc.timestep``).
+snapshots: at the seed's Δt = 1e-3 s and with the adaptive step (``sph_petsc.physics.timestep``).
 For each: the wall time of the time loop (``wall_seconds``: after start-up and the Numba
 warm-up), ms per step, PPE iterations, preconditioner set-ups, and the largest rise at the
 left and right walls over the whole run and over its second half ("late": from 10 s, the
@@ -16,7 +16,7 @@ far a single run's wall rise can be trusted; the footer gives each ensemble's me
 spread (max - min).  Writes OUT/headline.md and .json.
 """
 
-from sph_petsc.analysis import ensemble, wall_elevation, window_max
+from sph_petsc.post.analysis import ensemble, wall_elevation, window_max
 
 from bench.study import MS_PER_STEP, PPE_ITS, SETUPS, STEPS, WALL, Column, Study, Variant
 

@@ -5,7 +5,7 @@
 ``cases/slosh.yaml`` as shipped (harmonic surge: one body force for every particle) against
 the same surge plus a pitch of 1e-6 degree, which makes the tank frame rotate: the body
 force becomes one per particle with the Euler, Coriolis and centrifugal terms
-(:func:`sph_petsc.motion.TankMotion.force`), while the flow stays the same to round-off,
+(:func:`sph_petsc.physics.motion.TankMotion.force`), while the flow stays the same to round-off,
 so that the two runs do the same work otherwise.  Median of ``--repeat`` interleaved runs;
 the ratio of the ms per step is the cost.  Writes OUT/motion_cost.md and .json.
 """

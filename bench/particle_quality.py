@@ -20,14 +20,14 @@ import os
 
 import numpy as np
 
-from sph_petsc import operators as op
-from sph_petsc.analysis import hydrostatic_rms, velocity_deviation, velocity_noise
-from sph_petsc.boundary import full_lattice_density
-from sph_petsc.config import case_from_dict
-from sph_petsc.kernels import normalisation
-from sph_petsc.neighbors import neighbour_lists
-from sph_petsc.output import read_snapshot
-from sph_petsc.particles import FLUID
+from sph_petsc.sph import operators as op
+from sph_petsc.post.analysis import hydrostatic_rms, velocity_deviation, velocity_noise
+from sph_petsc.sph.boundary import full_lattice_density
+from sph_petsc.config.case import case_from_dict
+from sph_petsc.sph.kernels import normalisation
+from sph_petsc.sph.neighbors import neighbour_lists
+from sph_petsc.io.output import read_snapshot
+from sph_petsc.core.particles import FLUID
 
 
 def noise_map(d, h, alpha, vol, out_png, min_neighbours=14):

@@ -14,7 +14,7 @@ Scenes, built from our case files so that both codes see the same geometry, spac
 
 * ``2d``: ``cases/dam_break_2d.yaml`` (Martin & Moyce, a = 0.1 m), to 0.25 s;
   front error = RMS of Z - Z_exp against ``bench/data/dambreak2d_martin_moyce1952_front.csv``,
-  with the same front definition for both codes (``sph_petsc.probes.surge_front``: the far
+  with the same front definition for both codes (``sph_petsc.sph.probes.surge_front``: the far
   edge of the furthest column at least 2 dx deep);
 * ``3d``: ``cases/dam_break_3d.yaml`` (SPHERIC Test 2 at 4 cm, the box obstacle), to
   ``--t3d`` seconds.
@@ -37,15 +37,15 @@ import tempfile
 
 import numpy as np
 
-from sph_petsc.runner import run_case
+from sph_petsc.run.runner import run_case
 
 from bench.common import ROOT, phase_table, write_results
 
 from bench.accuracy import DATA
-from sph_petsc.analysis import record_error, reference_points
-from sph_petsc.particles import FLUID
-from sph_petsc.config import load_case
-from sph_petsc.probes import surge_front
+from sph_petsc.post.analysis import record_error, reference_points
+from sph_petsc.core.particles import FLUID
+from sph_petsc.config.case import load_case
+from sph_petsc.sph.probes import surge_front
 
 PEER = "pysplishsplash==2.19.0"
 VENV = os.environ.get("SPH_PEERS_VENV", os.path.expanduser("~/.cache/sph_petsc/peers-venv"))
@@ -188,7 +188,7 @@ def run_peer(case, t_end, every, tmp):
 
 
 def run_ours(case_file, overrides, ranks, tmp, dx):
-    from sph_petsc.output import read_snapshot
+    from sph_petsc.io.output import read_snapshot
     import glob
     out = os.path.join(tmp, "ours")
     s = run_case(case_file, out, overrides, ranks)

@@ -20,7 +20,7 @@ import numpy as np
 
 from bench.common import ROOT
 from bench.study import STEPS, WALL, Study, Variant, metric_columns
-from sph_petsc.analysis import reference_points, sensor_record
+from sph_petsc.post.analysis import reference_points, sensor_record
 
 DATA = {p: os.path.join(ROOT, "bench", "data", f"sloshing_akyildiz2006_pitch_{p[1:]}.csv") for p in ("T2", "T8")}
 FROM = 3.0   # [s]: the comparison starts here (the window; the start-up is left out)

@@ -18,7 +18,7 @@ The 400 calm steps of ``bench/solvers.py`` say little about the violent phase of
 sloshing, where a step's PPE costs twice as much.  This records the PPE systems (each
 rank's CSR rows and right-hand side) of ``--systems`` consecutive steps starting at each
 time of ``--at`` (seconds) of ``cases/slosh.yaml`` with its own settings, then solves
-the same sequences with each configuration below through :class:`sph_petsc.ppe.PPESolver`
+the same sequences with each configuration below through :class:`sph_petsc.parallel.ppe.PPESolver`
 (assembly + set-up + solve, with its preconditioner reuse, CG stopping on the true
 residual unless stated), ``--repeat`` times
 interleaved.  It reports the median time per system, the mean CG iterations, the
@@ -38,7 +38,7 @@ import time
 
 import numpy as np
 
-from sph_petsc.runner import mpi_env, mpirun
+from sph_petsc.run.runner import mpi_env, mpirun
 
 from bench.common import ROOT, write_results
 
@@ -101,8 +101,8 @@ def record(tmp, t0, n_systems, case_name="slosh", dt=None, extra=()):
     petsc4py.init([])
     from mpi4py import MPI
 
-    from sph_petsc.config import load_case
-    from sph_petsc.simulation import Simulation
+    from sph_petsc.config.case import load_case
+    from sph_petsc.run.simulation import Simulation
 
     comm = MPI.COMM_WORLD
     case = load_case(os.path.join(ROOT, "cases", f"{case_name}.yaml"),
@@ -146,7 +146,7 @@ def replay(tmp, t0, n_systems, repeat, configs=CONFIGS, reuse=10):
     from mpi4py import MPI
     from petsc4py import PETSc
 
-    from sph_petsc.ppe import PPESolver
+    from sph_petsc.parallel.ppe import PPESolver
 
     comm = MPI.COMM_WORLD
     data = [dict(np.load(os.path.join(tmp, f"t{t0:g}_{k:03d}_r{comm.rank}.npz"))) for k in range(n_systems)]

@@ -21,11 +21,11 @@ import statistics
 import sys
 import tempfile
 
-from sph_petsc.runner import run_case
+from sph_petsc.run.runner import run_case
 
 from bench.common import ROOT, write_results
-from sph_petsc.analysis import median_shares
-from sph_petsc.timing import PHASES
+from sph_petsc.post.analysis import median_shares
+from sph_petsc.core.timing import PHASES
 
 
 def cases(small_steps, large_steps):

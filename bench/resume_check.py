@@ -28,7 +28,7 @@ import subprocess
 import sys
 import time
 from bench.common import ROOT
-from sph_petsc.runner import mpi_env
+from sph_petsc.run.runner import mpi_env
 
 
 
@@ -50,7 +50,7 @@ def run(cmd, log, kill_after=None, after_checkpoints=None, run_dir=None):
             except subprocess.TimeoutExpired:
                 p.send_signal(signal.SIGTERM)
         elif after_checkpoints:
-            from sph_petsc.checkpoint import list_checkpoints
+            from sph_petsc.io.checkpoint import list_checkpoints
 
             seen = set()
             while p.poll() is None:

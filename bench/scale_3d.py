@@ -29,10 +29,10 @@ import sys
 import tempfile
 import xml.etree.ElementTree as ET
 
-from sph_petsc.runner import run_case
+from sph_petsc.run.runner import run_case
 
 from bench.common import ROOT, phase_table, write_results
-from sph_petsc.analysis import median_run, median_shares
+from sph_petsc.post.analysis import median_run, median_shares
 
 CASE = "dam_break_3d.yaml"
 

@@ -40,11 +40,11 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from sph_petsc.runner import mpi_env, mpirun, run_case
+from sph_petsc.run.runner import mpi_env, mpirun, run_case
 
 from bench.common import ROOT, write_results
-from sph_petsc.analysis import ensemble, window_max
-from sph_petsc.output import read_series
+from sph_petsc.post.analysis import ensemble, window_max
+from sph_petsc.io.output import read_series
 
 SEED_PERIOD = 1.1363
 GEOMETRIES = {"none": "slosh.yaml", "l_seed": "slosh_l_baffle.yaml", "l_lid": "slosh_l_lid.yaml",

@@ -15,7 +15,7 @@ It reports whether the interrupted run's final checkpoint, wall elevation and pr
 are bit-identical to the straight run's; the peak resident memory (summed over the ranks)
 at 200 s against 20 s; and, at every stop, the fluid particles accounted for (n_fluid =
 n_fluid_final + n_spilled) and the fluid's kernel-sum volume
-(``sph_petsc.analysis.kernel_volume``) against the start.  Writes OUT/soak.md and .json.
+(``sph_petsc.post.analysis.kernel_volume``) against the start.  Writes OUT/soak.md and .json.
 """
 
 from __future__ import annotations
@@ -30,9 +30,9 @@ import tempfile
 import time
 
 from bench.common import ROOT, write_results
-from sph_petsc.analysis import kernel_volume
-from sph_petsc.checkpoint import Checkpoint, latest
-from sph_petsc.runner import mpi_env, run_cli
+from sph_petsc.post.analysis import kernel_volume
+from sph_petsc.io.checkpoint import Checkpoint, latest
+from sph_petsc.run.runner import mpi_env, run_cli
 from sph_petsc.tools.compare_runs import compare_arrays, compare_csv, final_state
 
 CASE = os.path.join(ROOT, "cases", "slosh.yaml")
@@ -101,8 +101,8 @@ def main(argv=None):
                     for f in ("wall_elevation.csv", "probes.csv")}
         first = sorted(os.listdir(os.path.join(straight, "checkpoints")))
         _, vol_end = volume_at(straight)
-        from sph_petsc.config import load_case
-        from sph_petsc.geometry import counts
+        from sph_petsc.config.case import load_case
+        from sph_petsc.physics.geometry import counts
 
         case = load_case(CASE)
         vol_lattice = counts(case)[0] * case.particles.spacing ** case.dim

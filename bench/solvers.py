@@ -22,7 +22,7 @@ import tempfile
 
 import numpy as np
 
-from sph_petsc.runner import run_case
+from sph_petsc.run.runner import run_case
 
 from bench.common import ROOT, write_results
 
@@ -59,7 +59,7 @@ CASES = {
 
 
 def final_pressure(out):
-    from sph_petsc.output import read_snapshot
+    from sph_petsc.io.output import read_snapshot
 
     d = os.path.join(out, "snapshots")
     last = sorted(f for f in os.listdir(d) if f.endswith(".h5"))[-1]

@@ -32,7 +32,7 @@ import numpy as np
 
 from sph_petsc.plot import load_run
 from bench.common import ROOT
-from sph_petsc.analysis import bin_means, first_impact, record_error, sensor_record
+from sph_petsc.post.analysis import bin_means, first_impact, record_error, sensor_record
 
 EXP = os.path.join(ROOT, "bench", "data", "spheric_test2_kleefsman2005_exp.csv")
 DEPTH = 0.55          # the benchmark's initial water height [m]: the RMS reference
@@ -133,7 +133,7 @@ def wall_sensor_loads(ts, ps, exp):
     """P1 as the experiment measures it (a wall sensor, cases/dam_break_3d.yaml's
     probes.wall_sensors), from its sampled record (ts, ps): the peak in 0-1 s, and the
     arrival and impulse of the first impact (IMPACT_WINDOW seconds from where p first
-    exceeds IMPACT_THRESHOLD, sph_petsc.analysis.first_impact), against the experiment's
+    exceeds IMPACT_THRESHOLD, sph_petsc.post.analysis.first_impact), against the experiment's
     1 kHz record."""
     k = ts <= 1.0
     out = {"P1_sensor_peak": float(ps[k].max()), "P1_sensor_peak_t": float(ts[k][np.argmax(ps[k])])}

@@ -4,7 +4,7 @@
 
 ``cases/dam_break_3d.yaml`` (SPHERIC Test 2 at 4 cm, dt: auto) run with a kept
 preconditioner (``solver.pc_reuse=--reuse``: a stale one gives up at the reuse rule's leash
-and is rebuilt, ``sph_petsc/ppe.py``) and with a rebuild every step (``solver.pc_reuse=0``).
+and is rebuilt, ``sph_petsc/parallel/ppe.py``) and with a rebuild every step (``solver.pc_reuse=0``).
 The violent phase (the surge hitting the obstacle and the far wall) is where a stale
 BoomerAMG hierarchy stops converging.  Prints wall time, PPE iterations, set-ups, retries
 and the iterations wasted in stale attempts, and writes ``OUT/stale_pc.md`` and ``.json``.

@@ -4,14 +4,14 @@ A benchmark module declares ``STUDY = Study(...)`` and ``main = STUDY.main``;
 ``python -m bench NAME`` runs it.  Each variant runs ``--repeat`` times, interleaved
 (every variant once, then again), one job at a time, so that the machine's noise hits all
 of them alike and no two timed jobs share the cores.  The table has one row per variant,
-from its median run by wall time (:func:`sph_petsc.analysis.median_run`), with the
+from its median run by wall time (:func:`sph_petsc.post.analysis.median_run`), with the
 declared columns and, below it, the phase table; the raw summaries go to the JSON file.  The files are ``OUT/NAME.md`` and ``.json``, or
 ``NAME_<case>`` for a case other than the study's own.
 
 Why not automan (the study runner of PySPH's authors): it keeps a run's output directory
 as a cache and re-runs only missing cases, and schedules cases over the cores.  A speed
 study needs fresh runs every time, repeated and interleaved one at a time, and its
-metrics come from ``summary.json`` through :mod:`sph_petsc.analysis`, so the part of
+metrics come from ``summary.json`` through :mod:`sph_petsc.post.analysis`, so the part of
 automan that would be used is a loop over variants.  Its caching would fit the long
 accuracy ladders (``bench/accuracy.py``), which are not converted yet.
 """
@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from bench.common import RESULTS, phase_table, write_results
-from sph_petsc.analysis import median_run
-from sph_petsc.runner import run_case
+from sph_petsc.post.analysis import median_run
+from sph_petsc.run.runner import run_case
 
 
 @dataclass
@@ -84,7 +84,7 @@ class Study:
     columns: list
     overrides: Callable[[argparse.Namespace], list] = lambda args: []
     options: list = field(default_factory=list)     # (flags, argparse keyword arguments)
-    # measure(run_dir, args): further numbers of a run from its directory (sph_petsc.analysis),
+    # measure(run_dir, args): further numbers of a run from its directory (sph_petsc.post.analysis),
     # merged into its summary before the directory is removed
     measure: Callable[[str, argparse.Namespace], dict] = lambda run_dir, args: {}
     repeats: int = 1

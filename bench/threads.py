@@ -4,7 +4,7 @@
 
 Each layout runs the case through the CLI (``--threads T`` on ``R`` ranks), one run at a
 time, interleaved over the repeats; the table gives the median time loop (``wall_seconds``)
-and its phases in ms a step.  Only the Numba passes are threaded (:mod:`sph_petsc.threads`);
+and its phases in ms a step.  Only the Numba passes are threaded (:mod:`sph_petsc.core.threads`);
 the PPE solve and the halo run one thread per rank.  Writes OUT/threads.md and .json.
 """
 

@@ -5,7 +5,7 @@
 #   x' = 3.22 - x, y' = y + 0.5 (the benchmark's y runs from -0.5 to 0.5), z' = z.
 # At dx = 4 cm the lattice holds the tank as 80 x 25 x 25 spacings (3.20 m), the water as
 # 31 x 25 x 14 (1.24 x 1 x 0.56 m) and the box as 4 x 10 x 4 (0.16 x 0.40 x 0.16 m); the
-# start line and summary.json list every mismatch (sph_petsc/geometry.py).
+# start line and summary.json list every mismatch (sph_petsc/physics/geometry.py).
 # The gate is removed at t = 0 (instantaneous); the experiment's door is pulled up by a
 # falling weight in a finite time, which this case does not model (docs/spheric-test2.md).
 name: dam_break_3d

@@ -1,7 +1,7 @@
 # The seed's tank (80 cm wide, 30 cm of water, 1 cm particles) driven by a motion record:
 # surge and pitch from slosh_motion_record.csv (a synthetic irregular record shipped beside
 # this file: t [s], x [m], pitch [deg]; the header names the columns), interpolated by a
-# cubic spline (sph_petsc.motion).  The record starts at rest and covers 12 s.
+# cubic spline (sph_petsc.physics.motion).  The record starts at rest and covers 12 s.
 name: slosh_motion_file
 dim: 2
 particles:

@@ -4,7 +4,7 @@
 # transducer 2 is on the +x wall 0.17 m above the bottom, transducer 8 on the -x wall
 # 0.45 m above it, both on the centre plane y = 0.23 m (the data files' headers, from PySPH's
 # reading of the paper: ../shared/data/sloshing_akyildiz2006_pitch_{2,8}.csv).
-# Sign: a positive pitch lowers the +x end (sph_petsc.motion); the record of transducer 2
+# Sign: a positive pitch lowers the +x end (sph_petsc.physics.motion); the record of transducer 2
 # rises first, so the experiment's tank lowers the +x end first, as here.
 # Compared by `python -m bench pitch_3d` (docs/validation.md).  The forcing (2 rad/s) is far
 # below the first mode (5.55 rad/s): the surface mostly follows the tilt.

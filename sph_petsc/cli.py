@@ -6,7 +6,7 @@
 This is the only module that initialises PETSc: the PETSc options of the command line
 (:func:`split_arguments`, in any order with ours) are handed to ``petsc4py.init`` before
 anything imports ``petsc4py.PETSc``.  Before anything
-is generated or written, the pre-flight checks (:mod:`sph_petsc.preflight`) refuse a
+is generated or written, the pre-flight checks (:mod:`sph_petsc.run.preflight`) refuse a
 case that would not fit in memory (``--force`` overrides) or whose PETSc options PETSc
 rejects.
 
@@ -30,7 +30,7 @@ EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
 
 
-from .runner import one_thread_per_rank as _one_thread_per_rank  # noqa: E402
+from .run.runner import one_thread_per_rank as _one_thread_per_rank  # noqa: E402
 
 
 class _Parser(argparse.ArgumentParser):
@@ -88,7 +88,7 @@ def split_arguments(argv):
     (with the next token as the value of those that take one); an unknown one is returned
     in ``unknown``; ``-h`` is ours.
     """
-    from .config import is_number
+    from .config.case import is_number
 
     resuming = any(_ours(a) == "--resume" for a in argv if a.startswith("--"))
     ours, petsc, unknown = [], [], []
@@ -143,16 +143,16 @@ def main(argv=None):
     if args.resume and args.out:
         return _fail("sph-petsc: error: --resume continues in RUN_DIR itself; --out cannot be given with it",
                      EXIT_BAD_INPUT)
-    from .stop import StopSignals
+    from .core.stop import StopSignals
 
     stop = StopSignals().install()   # from here on a SIGTERM/SIGINT ends the run at a step boundary
 
-    from .config import ConfigError, load_case
+    from .config.case import ConfigError, load_case
 
     checkpoint = None
     try:
         if args.resume:
-            from .checkpoint import resume_case
+            from .io.checkpoint import resume_case
 
             checkpoint, case = resume_case(args.resume, args.overrides)
             rest = checkpoint.state.get("petsc_args", []) + rest   # the run's PETSc options; new ones win
@@ -161,7 +161,7 @@ def main(argv=None):
     except ConfigError as e:
         return _fail(f"sph-petsc: error: {e}", EXIT_BAD_INPUT)
 
-    from .runner import start
+    from .run.runner import start
 
     comm = start(rest, args.quiet)
     if checkpoint is not None and checkpoint.skipped and comm.Get_rank() == 0:
@@ -171,18 +171,18 @@ def main(argv=None):
             if os.path.exists(path):
                 os.replace(path, path + ".corrupt")
 
-    from . import preflight
+    from .run import preflight
 
     try:   # collective: every rank reaches the same verdict from the same inputs
         preflight.check(case, comm, force=args.force, petsc_args=rest)
     except ConfigError as e:
         return _fail(f"sph-petsc: error: {e}", EXIT_BAD_INPUT)
 
-    from .decomposition import MigrationError
-    from .output import OutputError
-    from .ppe import SolverError
-    from .runner import run
-    from .simulation import BlowUpError
+    from .parallel.decomposition import MigrationError
+    from .io.output import OutputError
+    from .parallel.ppe import SolverError
+    from .run.runner import run
+    from .run.simulation import BlowUpError
 
     out = args.resume or args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.case))[0])
     try:

@@ -36,7 +36,7 @@ import sys
 
 import numpy as np
 
-from .particles import FLUID
+from .core.particles import FLUID
 
 
 def _mpl():
@@ -93,7 +93,7 @@ def peak_instant(elev, a, b):
 
 
 def _read(path):
-    from .output import read_snapshot
+    from .io.output import read_snapshot
 
     return read_snapshot(path)
 

@@ -13,7 +13,7 @@ import pytest
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from sph_petsc.runner import ensure_petsc4py  # noqa: E402
+from sph_petsc.run.runner import ensure_petsc4py  # noqa: E402
 
 ensure_petsc4py()
 import petsc4py  # noqa: E402
@@ -59,14 +59,14 @@ def pytest_collection_modifyitems(config, items):
 
 
 def cli_command(args, ranks):
-    from sph_petsc.runner import mpi_env, mpirun
+    from sph_petsc.run.runner import mpi_env, mpirun
 
     return mpirun(ranks, "-m", "sph_petsc", *args), mpi_env()
 
 
 def run_cli(args, ranks=1, timeout=600):
     """Run `python -m sph_petsc ARGS` under mpirun with N ranks; return CompletedProcess."""
-    from sph_petsc.runner import run_cli as run
+    from sph_petsc.run.runner import run_cli as run
 
     return run(args, ranks, timeout)
 
@@ -74,7 +74,7 @@ def run_cli(args, ranks=1, timeout=600):
 def run_cli_together(arg_lists, timeout=900):
     """Run several one-rank `python -m sph_petsc` commands at once (one per core); return
     their CompletedProcesses in order."""
-    from sph_petsc.runner import kill_group
+    from sph_petsc.run.runner import kill_group
 
     procs = []
     for args in arg_lists:

@@ -1,4 +1,4 @@
-"""Each metric of sph_petsc.analysis once, against data whose answer is known."""
+"""Each metric of sph_petsc.post.analysis once, against data whose answer is known."""
 
 import json
 import math
@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from sph_petsc import analysis as an
-from sph_petsc.kernels import normalisation
-from sph_petsc.particles import FLUID, WALL
-from sph_petsc.timing import PHASES
+from sph_petsc.post import analysis as an
+from sph_petsc.sph.kernels import normalisation
+from sph_petsc.core.particles import FLUID, WALL
+from sph_petsc.core.timing import PHASES
 
 RHO, G = 1000.0, 9.81
 

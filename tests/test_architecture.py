@@ -1,6 +1,7 @@
-"""The package's import graph is layered as docs/architecture.md draws it: each module
-imports only modules of lower layers (so there are no cycles), and only the modules named
-there touch PETSc."""
+"""The package's import graph is layered as docs/architecture.md draws it: the package is
+split into subpackages, each subpackage imports only subpackages of lower layers, the
+modules inside one subpackage import each other without cycles, and only the modules
+named there touch PETSc."""
 
 import ast
 import os
@@ -9,65 +10,103 @@ from conftest import ROOT
 
 PKG = os.path.join(ROOT, "sph_petsc")
 
-# bottom to top; a module may import any module of a lower layer
+# bottom to top; a subpackage (or a top-level module) may import any of a lower layer
 LAYERS = [
-    {"__init__", "particles", "kernels", "csr", "threads", "timing", "stop", "config", "output", "timestep",
-     "runstate"},
-    {"boundary", "geometry", "decomposition", "probes", "ppe", "neighbors", "checkpoint", "motion"},
-    {"operators", "preflight"},
-    {"fused", "analysis"},
-    {"scheme"},
-    {"monitors"},
-    {"simulation"},
-    {"runner", "plot"},
-    {"cli"},
+    {"__init__", "core", "config"},
+    {"sph", "io", "parallel"},
+    {"physics"},
+    {"run", "post"},
+    {"cli", "plot"},
     {"__main__", "tools"},
 ]
-PETSC = {"ppe", "preflight", "timing", "runner"}   # the modules that may import petsc4py
+PETSC = {"parallel.ppe", "run.preflight", "core.timing", "run.runner"}   # the modules that may import petsc4py
 
 
-def module_imports(path, name):
-    """The package modules and the outside packages that ``path`` imports (at any depth)."""
+def dotted(path):
+    """'sph.fused' for sph_petsc/sph/fused.py, 'cli' for sph_petsc/cli.py."""
+    rel = os.path.relpath(path, PKG)[:-3].replace(os.sep, ".")
+    return rel[: -len(".__init__")] if rel.endswith(".__init__") else rel
+
+
+def module_imports(path):
+    """The package modules (dotted, from the package root) and the outside packages that
+    ``path`` imports, at any depth."""
+    cur = dotted(path)
+    package = cur.split(".") if path.endswith("__init__.py") else cur.split(".")[:-1]
     inner, outer = set(), set()
     for node in ast.walk(ast.parse(open(path).read())):
         if isinstance(node, ast.ImportFrom):
             if node.level == 0:
+                if node.module.split(".")[0] == "sph_petsc":
+                    raise AssertionError(f"{cur}: absolute import of {node.module} inside the package")
                 outer.add(node.module.split(".")[0])
                 continue
-            if name == "tools" and node.level == 1:   # tools/ among themselves
-                continue
+            base = package[: len(package) - (node.level - 1)]
             if node.module:
-                inner.add(node.module.split(".")[0])
-            else:   # from . import a, b: modules, or names of the package's __init__
-                inner.update(a.name if os.path.exists(os.path.join(PKG, a.name + ".py")) else "__init__"
-                             for a in node.names)
+                target = base + node.module.split(".")
+                inner.add(".".join(target))
+            else:   # from . import a, b: modules of that package, or names of its __init__
+                for a in node.names:
+                    cand = os.path.join(PKG, *base, a.name)
+                    is_mod = os.path.exists(cand + ".py") or os.path.isdir(cand)
+                    inner.add(".".join(base + [a.name]) if is_mod else (".".join(base) or "__init__"))
         elif isinstance(node, ast.Import):
             outer.update(a.name.split(".")[0] for a in node.names)
-    return inner, outer
+    return cur, inner, outer
 
 
 def graph():
     out = {}
-    for f in os.listdir(PKG):
-        if f.endswith(".py"):
-            out[f[:-3]] = module_imports(os.path.join(PKG, f), f[:-3])
-    tools = [module_imports(os.path.join(PKG, "tools", f), "tools") for f in os.listdir(os.path.join(PKG, "tools"))
-             if f.endswith(".py")]
-    out["tools"] = (set().union(*(t[0] for t in tools)) - {"tools"}, set().union(*(t[1] for t in tools)))
+    for dp, _, files in os.walk(PKG):
+        if "__pycache__" in dp:
+            continue
+        for f in files:
+            if f.endswith(".py"):
+                cur, inner, outer = module_imports(os.path.join(dp, f))
+                out[cur or "__init__"] = (inner, outer)
     return out
 
 
-def test_every_module_has_a_layer():
+def top(name):
+    return name.split(".")[0]
+
+
+def test_every_subpackage_has_a_layer():
     layered = set().union(*LAYERS)
-    assert set(graph()) == layered
+    assert {top(m) for m in graph()} == layered
 
 
-def test_modules_import_only_lower_layers():
+def test_subpackages_import_only_lower_layers():
     layer = {m: k for k, mods in enumerate(LAYERS) for m in mods}
     wrong = [(m, i) for m, (inner, _) in graph().items() for i in inner
-             if i in layer and layer[i] >= layer[m] and i != m]
+             if top(i) != top(m) and layer[top(i)] >= layer[top(m)]]
     assert not wrong, wrong
-    assert all(i in layer for _, (inner, _) in graph().items() for i in inner)
+
+
+def test_no_cycle_inside_a_subpackage():
+    g = graph()
+    edges = {m: {i for i in inner if top(i) == top(m) and i != m and i in g} for m, (inner, _) in g.items()}
+    state = {}
+
+    def visit(m, path):
+        if state.get(m) == 1:
+            raise AssertionError("import cycle: " + " -> ".join(path + [m]))
+        if state.get(m) == 2:
+            return
+        state[m] = 1
+        for i in edges[m]:
+            visit(i, path + [m])
+        state[m] = 2
+
+    for m in edges:
+        visit(m, [])
+
+
+def test_the_layers_are_not_empty_words():
+    """Each subpackage holds modules, and each of these imports it: checks the checker."""
+    g = graph()
+    assert "sph.fused" in g and "sph.operators" in g["sph.fused"][0]
+    assert "parallel.ppe" in g["run.simulation"][0]
 
 
 def test_only_the_named_modules_touch_petsc():

@@ -6,7 +6,7 @@ import pytest
 import yaml
 
 from conftest import CASES, run_cli
-from sph_petsc.config import ConfigError, load_case
+from sph_petsc.config.case import ConfigError, load_case
 
 
 def write(tmp_path, data, name="case.yaml"):
@@ -29,7 +29,7 @@ def test_shipped_cases_load(name):
 
 
 def test_slosh_case_is_the_seed_case():
-    from sph_petsc.geometry import counts
+    from sph_petsc.physics.geometry import counts
 
     case = load_case(os.path.join(CASES, "slosh.yaml"))
     assert counts(case) == (2400, 762)  # 3162 with walls, as in the paper
@@ -163,7 +163,8 @@ def test_memory_preflight_counts_without_generating_and_force_overrides(monkeypa
     a case larger than the available memory is refused unless forced."""
     from mpi4py import MPI
 
-    from sph_petsc import geometry, preflight
+    from sph_petsc.physics import geometry
+    from sph_petsc.run import preflight
 
     for name in ("slosh", "slosh_box_baffle", "slosh_l_baffle", "dam_break_3d", "hydrostatic_3d"):
         case = load_case(os.path.join(CASES, name + ".yaml"))
@@ -242,7 +243,7 @@ def _ranged_fields(cls=None, prefix=""):
     import dataclasses
     import typing
 
-    from sph_petsc import config
+    from sph_petsc.config.case import case as config
 
     cls = cls or config.Case
     hints = typing.get_type_hints(cls)
@@ -258,7 +259,7 @@ def _ranged_fields(cls=None, prefix=""):
 def test_every_declared_range_is_enforced_at_both_ends():
     """For each key with a config.Range: values just outside it are refused with the key
     named, values at a closed end and just inside are accepted."""
-    from sph_petsc.config import ConfigError, load_case
+    from sph_petsc.config.case import ConfigError, load_case
 
     fields = _ranged_fields()
     assert len(fields) >= 20

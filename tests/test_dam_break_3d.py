@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from conftest import CASES, run_cli
-from sph_petsc import geometry
-from sph_petsc.config import load_case
-from sph_petsc.neighbors import neighbour_lists
-from sph_petsc.operators import FLUID
-from sph_petsc.output import read_snapshot
+from sph_petsc.physics import geometry
+from sph_petsc.config.case import load_case
+from sph_petsc.sph.neighbors import neighbour_lists
+from sph_petsc.sph.operators import FLUID
+from sph_petsc.io.output import read_snapshot
 
 CASE = os.path.join(CASES, "dam_break_3d.yaml")
 # the benchmark's sizes (bench/data/spheric_test2_geometry.json), mirrored as in the case file

@@ -1,12 +1,12 @@
-"""The fused stage passes (sph_petsc.fused) against the reference operators they combine,
+"""The fused stage passes (sph_petsc.sph.fused) against the reference operators they combine,
 on a jittered block with fluid, wall, free-surface and excluded rows, in 2D and 3D."""
 
 import numpy as np
 import pytest
 
-from sph_petsc import boundary, fused, operators as op
-from sph_petsc.kernels import dwdr, w, w_dwdr
-from sph_petsc.neighbors import cell_order, neighbour_lists
+from sph_petsc.sph import boundary, fused, operators as op
+from sph_petsc.sph.kernels import dwdr, w, w_dwdr
+from sph_petsc.sph.neighbors import cell_order, neighbour_lists
 
 DX, H = 0.01, 0.012
 RHO, DT, NU = 1000.0, 1e-3, 1e-6

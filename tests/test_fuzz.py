@@ -12,8 +12,8 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from bench.fuzz import check_in_process, mutate
 from conftest import CASES, run_cli
-from sph_petsc import preflight
-from sph_petsc.config import ConfigError, load_case
+from sph_petsc.run import preflight
+from sph_petsc.config.case import ConfigError, load_case
 
 
 @settings(max_examples=200, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture,

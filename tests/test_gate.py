@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from conftest import CASES, run_cli
-from sph_petsc.analysis import front_record, snapshots
-from sph_petsc.config import Gate, load_case
-from sph_petsc.geometry import counts, fill_extent, gate_block, gate_ids, generate
-from sph_petsc.particles import FLUID, WALL
+from sph_petsc.post.analysis import front_record, snapshots
+from sph_petsc.config.case import Gate, load_case
+from sph_petsc.physics.geometry import counts, fill_extent, gate_block, gate_ids, generate
+from sph_petsc.core.particles import FLUID, WALL
 
 DAM = os.path.join(CASES, "dam_break_2d.yaml")
 

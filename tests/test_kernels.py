@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sph_petsc.kernels import dwdr, normalisation, w
+from sph_petsc.sph.kernels import dwdr, normalisation, w
 
 
 def lattice(dim, dx, m=4):

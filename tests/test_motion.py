@@ -1,4 +1,4 @@
-"""Tank motion (``motion``, :mod:`sph_petsc.motion`): the tank-frame body force against the
+"""Tank motion (``motion``, :mod:`sph_petsc.physics.motion`): the tank-frame body force against the
 kinematics, the motion file against the harmonic it samples, and the section's bad inputs.
 
 The body force of the tank frame is checked without its formula: a point that moves with a
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from conftest import CASES
-from sph_petsc.config import ConfigError, load_case
-from sph_petsc.motion import TankMotion
+from sph_petsc.config.case import ConfigError, load_case
+from sph_petsc.physics.motion import TankMotion
 
 SLOSH = os.path.join(CASES, "slosh.yaml")
 BOX3D = os.path.join(CASES, "hydrostatic_3d.yaml")
@@ -189,7 +189,7 @@ def test_absurd_motions_are_refused_before_the_run(sets, key, g):
     water) is a ConfigError naming the key and the acceleration in g; --force lets it run.
     A (2 pi / T)^2 for the harmonics: 1e12 m at the seed's period is 3.12e12 g.  The key is
     the period where the amplitude would pass at a period of 1 s."""
-    from sph_petsc import preflight
+    from sph_petsc.run import preflight
 
     case = load_case(SLOSH, sets)
     with pytest.raises(ConfigError) as e:
@@ -203,7 +203,7 @@ def test_every_shipped_motion_and_a_large_real_one_pass():
     pass the motion bound; its peak is A w^2 to the sampling's 0.2 %."""
     import glob
 
-    from sph_petsc import preflight
+    from sph_petsc.run import preflight
 
     moving = [load_case(f) for f in sorted(glob.glob(os.path.join(CASES, "*.yaml")))]
     moving = [c for c in moving if c.motion.type != "none"]
@@ -242,7 +242,7 @@ def test_motion_peaks_match_a_dense_sampling(seed):
 
 def test_an_absurd_motion_record_is_refused(tmp_path):
     """A record whose surge jumps 1 km in 0.01 s: refused, naming motion.file and its column."""
-    from sph_petsc import preflight
+    from sph_petsc.run import preflight
 
     t = np.arange(0, 21, 0.01)
     x = np.where(t > 5, 1000.0, 0.0)
@@ -281,7 +281,7 @@ def lab_surface(snapshot, dx):
     """(end-to-end tilt, RMS about the fitted line) of the water surface in the lab frame,
     in spacings: the highest fluid particle of each lab-frame column of width dx, two
     columns from each wall left out."""
-    from sph_petsc.particles import FLUID
+    from sph_petsc.core.particles import FLUID
 
     lab = snapshot["lab_position"][snapshot["kind"] == FLUID]
     cols = np.floor(lab[:, 0] / dx).astype(int)
@@ -298,7 +298,7 @@ def test_tilted_and_held_tank_settles_level(tmp_path):
     held to 12 s (dx = 2 cm, dt = 2 ms): in the lab frame the surface is level within a
     spacing, it is tilted against the tank by the angle, and the flow has died down (the
     speeds of the last second within 2e-3 sqrt(g h); docs/validation.md has the numbers)."""
-    from sph_petsc.analysis import snapshots, summary
+    from sph_petsc.post.analysis import snapshots, summary
 
     dx = 0.02
     out = run_slosh(tmp_path, "tilt", ["motion.pitch={mean: 5, amplitude: 0}", "motion.ramp=6", "time.t_end=12",
@@ -308,7 +308,7 @@ def test_tilted_and_held_tank_settles_level(tmp_path):
     tilt, rms = lab_surface(snaps[-1], dx)
     assert tilt < 1.0 and rms < 1.0, (tilt, rms)
     # against the tank the surface is tilted by the angle: tan 5 deg over the tank's length
-    from sph_petsc.particles import FLUID
+    from sph_petsc.core.particles import FLUID
 
     x = snaps[-1]["position"][snaps[-1]["kind"] == FLUID]
     cols = np.floor(x[:, 0] / dx).astype(int)
@@ -328,7 +328,7 @@ def test_small_pitch_against_linear_theory(tmp_path):
     1.5 s, ramped in over one period: the wall elevations over the first 3 periods against
     linear potential theory (analysis.pitch_sloshing_linear), RMS within 5 % of the
     theory's amplitude at each wall."""
-    from sph_petsc.analysis import pitch_sloshing_linear, wall_elevation
+    from sph_petsc.post.analysis import pitch_sloshing_linear, wall_elevation
 
     out = run_slosh(tmp_path, "pitch", ["motion.pitch={amplitude: 0.1, period: 1.5}", "motion.ramp=1.5",
                                         "time.t_end=4.5", "output.snapshots=false"])
@@ -374,7 +374,7 @@ def test_lab_frame_outputs_and_two_ranks(tmp_path):
     /lab_position is TankMotion.lab_positions of /position, and snapshots_lab.xdmf takes it as
     the geometry."""
     from conftest import run_cli
-    from sph_petsc.analysis import snapshots
+    from sph_petsc.post.analysis import snapshots
 
     out = tmp_path / "box"
     sets = ["motion.type=harmonic", "motion.roll={amplitude: 3, period: 0.8}",
@@ -397,7 +397,7 @@ def paraboloid_fit(snapshot, dx, omega, size, g=9.81):
     """(curvature of the water depth against r^2, RMS of depth - (omega^2 r^2 / 2g + c) in
     spacings): depths from the fluid count of square columns 2 dx wide (count dx^3 / (2 dx)^2,
     which the particles' arrangement does not bias), r from the spin axis."""
-    from sph_petsc.particles import FLUID
+    from sph_petsc.core.particles import FLUID
 
     x = snapshot["position"][snapshot["kind"] == FLUID]
     w = 2 * dx
@@ -414,7 +414,7 @@ def test_spinning_tank_has_the_paraboloid(tmp_path):
     2 s: the water's depth against r^2 has the curvature Omega^2 / 2g within 10 %, and lies on
     the paraboloid within a spacing (RMS over the columns)."""
     from conftest import run_cli
-    from sph_petsc.analysis import snapshots
+    from sph_petsc.post.analysis import snapshots
 
     dx = 0.0125
     out = tmp_path / "spin"

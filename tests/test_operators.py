@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from sph_petsc import operators as op
-from sph_petsc.neighbors import neighbour_lists
+from sph_petsc.sph import operators as op
+from sph_petsc.sph.neighbors import neighbour_lists
 
 DX, H = 0.01, 0.012
 
@@ -107,12 +107,12 @@ def test_laplacian_of_quadratic_interior(dim):
 def test_projection_does_not_amplify_divergence_at_free_surface():
     """The regression behind the choice of the corrected gradient: projecting a smooth field
     in a free-surface block reduces its divergence in every region, the surface rows too."""
-    from sph_petsc.ppe import PPESolver
+    from sph_petsc.parallel.ppe import PPESolver
 
     x = block(2, 16)
     nb = build(x)
     n = nb.n
-    from sph_petsc import boundary
+    from sph_petsc.sph import boundary
 
     geo = nb.geo
     n0 = boundary.full_lattice_density(2, DX, H, nb.kernel.alpha)

@@ -9,9 +9,9 @@ import pytest
 from mpi4py import MPI
 
 from conftest import CASES, run_cli
-from sph_petsc.decomposition import SlabDecomposition
-from sph_petsc.output import read_snapshot
-from sph_petsc.particles import FLUID, WALL, Particles
+from sph_petsc.parallel.decomposition import SlabDecomposition
+from sph_petsc.io.output import read_snapshot
+from sph_petsc.core.particles import FLUID, WALL, Particles
 
 SUPPORT = 0.024
 
@@ -167,7 +167,7 @@ def test_ksp_failure_stops_all_ranks(tmp_path):
 def test_rebalance_equalises_the_weighted_work(comm):
     """Slabs balance the work of particle_work (fluid 1, wall 0.25), not the count: a dense
     fluid block on the left and walls on the right end up with equal work per rank."""
-    from sph_petsc.simulation import WALL_WORK, particle_work
+    from sph_petsc.run.simulation import WALL_WORK, particle_work
 
     n = 4000
     parts, x = random_particles(comm, n, seed=5)

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from conftest import CASES
-from sph_petsc.config import load_case
-from sph_petsc.geometry import linear_period
-from sph_petsc.output import read_snapshot
-from sph_petsc.simulation import Simulation
-from sph_petsc.analysis import first_period, hydrostatic_error, snapshots
+from sph_petsc.config.case import load_case
+from sph_petsc.physics.geometry import linear_period
+from sph_petsc.io.output import read_snapshot
+from sph_petsc.run.simulation import Simulation
+from sph_petsc.post.analysis import first_period, hydrostatic_error, snapshots
 
 
 def run(comm, out, name, overrides):

@@ -1,11 +1,11 @@
-"""The PPE solver (sph_petsc.ppe): preconditioner reuse and its rules, option precedence, the
+"""The PPE solver (sph_petsc.parallel.ppe): preconditioner reuse and its rules, option precedence, the
 split into MPIAIJ blocks, and BoomerAMG's defaults by dimension and size."""
 
 import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from sph_petsc.ppe import PPESolver
+from sph_petsc.parallel.ppe import PPESolver
 
 
 def laplacian_1d(n, shift, tiny=None):
@@ -126,7 +126,7 @@ def test_split_csr_reproduces_the_rows_in_sorted_blocks():
     """The diagonal/off-diagonal split handed to PETSc without a copy: every entry lands
     in the right block with the right (local or global) column, and every row of each
     block is sorted, as MatCreateMPIAIJWithSplitArrays requires."""
-    from sph_petsc.ppe import split_csr
+    from sph_petsc.parallel.ppe import split_csr
 
     rng = np.random.default_rng(3)
     n, first, n_global = 60, 100, 300
@@ -208,7 +208,7 @@ def test_stale_preconditioner_gives_up_at_a_bound_tied_to_the_fresh_count():
 def test_boomeramg_defaults_by_dimension_and_size():
     """The code's BoomerAMG settings follow the case's dimension and size, and the case's
     own solver.petsc_options win over them (the measurements: docs/performance.md)."""
-    from sph_petsc.ppe import SMALL_2D, solver_options
+    from sph_petsc.parallel.ppe import SMALL_2D, solver_options
     small = solver_options(1e-8, 500, None, 2, 3162)
     large = solver_options(1e-8, 500, None, 2, SMALL_2D)
     three = solver_options(1e-8, 500, None, 3, 26782)

@@ -1,4 +1,4 @@
-"""Checkpoint and restart (sph_petsc.checkpoint), and stopping on SIGTERM/SIGINT (sph_petsc.stop)."""
+"""Checkpoint and restart (sph_petsc.io.checkpoint), and stopping on SIGTERM/SIGINT (sph_petsc.core.stop)."""
 
 import json
 import os
@@ -12,10 +12,10 @@ import pytest
 from mpi4py import MPI
 
 from conftest import CASES, ROOT, cli_command, run_cli
-from sph_petsc import checkpoint
-from sph_petsc.runner import kill_group
-from sph_petsc.config import ConfigError, load_case
-from sph_petsc.simulation import Simulation
+from sph_petsc.io import checkpoint
+from sph_petsc.run.runner import kill_group
+from sph_petsc.config.case import ConfigError, load_case
+from sph_petsc.run.simulation import Simulation
 from sph_petsc.tools.compare_runs import compare_arrays, compare_csv, final_state
 
 # the 2D dam break at 1 cm: about 100 adaptive steps to 0.2 s, a violent flow with
@@ -281,7 +281,7 @@ def test_a_rank_killed_outright_ends_the_job_and_resumes_bit_for_bit(tmp_path, l
         if launcher == "mpirun":
             p = _mpirun(args, log)
         else:
-            from sph_petsc.runner import mpi_env
+            from sph_petsc.run.runner import mpi_env
 
             p = subprocess.Popen([os.path.join(ROOT, "run_mpi.sh"), "-n", "2"] + args, cwd=ROOT, env=mpi_env(),
                                  stdout=log, stderr=subprocess.STDOUT, start_new_session=True)

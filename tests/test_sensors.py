@@ -9,10 +9,10 @@ import pytest
 from mpi4py import MPI
 
 from conftest import CASES, run_cli
-from sph_petsc import analysis as an
-from sph_petsc.config import ConfigError, load_case
-from sph_petsc.particles import FLUID, WALL, Particles
-from sph_petsc.probes import WallSensors, sensor_points
+from sph_petsc.post import analysis as an
+from sph_petsc.config.case import ConfigError, load_case
+from sph_petsc.core.particles import FLUID, WALL, Particles
+from sph_petsc.sph.probes import WallSensors, sensor_points
 
 DX = 0.01
 RHO, G = 1000.0, 9.81

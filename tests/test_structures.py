@@ -9,12 +9,12 @@ import pytest
 from mpi4py import MPI
 
 from conftest import CASES
-from sph_petsc.config import load_case
-from sph_petsc.geometry import generate, inside_structures
-from sph_petsc.neighbors import neighbour_lists
-from sph_petsc.operators import FLUID
-from sph_petsc.output import read_snapshot
-from sph_petsc.simulation import Simulation
+from sph_petsc.config.case import load_case
+from sph_petsc.physics.geometry import generate, inside_structures
+from sph_petsc.sph.neighbors import neighbour_lists
+from sph_petsc.sph.operators import FLUID
+from sph_petsc.io.output import read_snapshot
+from sph_petsc.run.simulation import Simulation
 from sph_petsc.tools.natural_period import extract
 
 BOX_3D = ["structures=[{type: box, lo: [0.06, 0.0, 0.04], hi: [0.12, 0.08, 0.10]},"
@@ -103,7 +103,7 @@ def test_gauges_and_pressure_probes_read_still_water(comm, shared_tmp):
 def test_gauge_under_a_structure_reads_its_underside_unless_water_rides_over():
     """A solid across the gauge line is not water: wet up to a lip at 0.32-0.35 m reads the
     lip's underside, not its top; water standing on the lip as well reads its own level."""
-    from sph_petsc.probes import Gauges
+    from sph_petsc.sph.probes import Gauges
 
     case = load_case(os.path.join(CASES, "slosh_l_lid.yaml"))
     g = Gauges(case, gauges=[], pressure=[])

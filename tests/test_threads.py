@@ -1,4 +1,4 @@
-"""Threads within a rank (sph_petsc.threads): each threaded kernel gives the same result
+"""Threads within a rank (sph_petsc.core.threads): each threaded kernel gives the same result
 for any split of its rows into chunks (so for any thread count), and agrees with the
 serial kernel to rounding; a run on 2 threads is the run on 1 to the solver tolerance."""
 
@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from test_fused import DT, DX, NU, RHO, scene
 
-from sph_petsc import boundary, fused, operators as op
-from sph_petsc.checkpoint import Checkpoint, latest
-from sph_petsc.neighbors import NeighbourSearch, _prepare
-from sph_petsc.threads import _Twin
+from sph_petsc.sph import boundary, fused, operators as op
+from sph_petsc.io.checkpoint import Checkpoint, latest
+from sph_petsc.sph.neighbors import NeighbourSearch, _prepare
+from sph_petsc.core.threads import _Twin
 
 from conftest import CASES, run_cli
 

@@ -30,7 +30,7 @@ def test_a_hung_test_fails_named_within_its_timeout(tmp_path):
 
 @pytest.mark.serial_only
 def test_a_job_past_its_timeout_is_killed_whole(tmp_path):
-    from sph_petsc.runner import run_cli
+    from sph_petsc.run.runner import run_cli
 
     out = tmp_path / "slow"
     with pytest.raises(subprocess.TimeoutExpired):

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from conftest import CASES, run_cli
-from sph_petsc.output import read_snapshot
-from sph_petsc.timestep import OutputClock, stable_dt
+from sph_petsc.io.output import read_snapshot
+from sph_petsc.physics.timestep import OutputClock, stable_dt
 
 
 def test_stable_dt_is_the_smallest_limit():

@@ -9,21 +9,21 @@ import numpy as np
 import pytest
 
 from conftest import CASES, run_cli, run_cli_together
-from sph_petsc.analysis import hydrostatic_rms, velocity_noise
-from sph_petsc.boundary import keep_out_of_solids
-from sph_petsc.config import load_case
-from sph_petsc.output import read_snapshot
-from sph_petsc.particles import FLUID
-from sph_petsc.probes import surge_front
-from sph_petsc import operators as op
-from sph_petsc.neighbors import neighbour_lists
+from sph_petsc.post.analysis import hydrostatic_rms, velocity_noise
+from sph_petsc.sph.boundary import keep_out_of_solids
+from sph_petsc.config.case import load_case
+from sph_petsc.io.output import read_snapshot
+from sph_petsc.core.particles import FLUID
+from sph_petsc.sph.probes import surge_front
+from sph_petsc.sph import operators as op
+from sph_petsc.sph.neighbors import neighbour_lists
 
 
 
 def box_noise(out):
     """Velocity noise and pressure RMS of the interior fluid in the last snapshot
     (bench/particle_quality.py's definitions)."""
-    from sph_petsc.kernels import normalisation
+    from sph_petsc.sph.kernels import normalisation
 
     snap = sorted(glob.glob(os.path.join(out, "snapshots", "snap_*.h5")))[-1]
     d = read_snapshot(snap)
@@ -148,7 +148,7 @@ def test_collision_as_a_rate_is_dt_consistent():
     restitution gives the scaled velocity change."""
     import math
 
-    from sph_petsc.scheme import SMACScheme, _no_phases, _NoHalo, _NoSolve
+    from sph_petsc.physics.scheme import SMACScheme, _no_phases, _NoHalo, _NoSolve
 
     dam = os.path.join(CASES, "dam_break_2d.yaml")
     per_step = SMACScheme(load_case(dam), _NoHalo(), _NoSolve(), _no_phases)

@@ -4,7 +4,7 @@ Fluid at rest relative to a flat wall that starts moving at t = 0, or, in the wa
 fluid moving at U over a wall at rest: u(z, t) = U erf(z / (2 sqrt(nu t))) (Stokes 1851;
 Batchelor 1967, section 4.3).  Only the viscous term acts (the particles do not move, and a
 flow along the wall has no pressure gradient), so this checks
-:func:`sph_petsc.operators.wall_viscous_velocity` and the Morris et al. (1997) Laplacian that
+:func:`sph_petsc.sph.operators.wall_viscous_velocity` and the Morris et al. (1997) Laplacian that
 reads it, with three layers of wall particles below the face z = 0 and periodic images in x.
 """
 
@@ -16,9 +16,9 @@ import pytest
 from scipy.special import erf
 
 from conftest import CASES
-from sph_petsc import operators as op
-from sph_petsc.config import load_case
-from sph_petsc.neighbors import neighbour_lists
+from sph_petsc.sph import operators as op
+from sph_petsc.config.case import load_case
+from sph_petsc.sph.neighbors import neighbour_lists
 
 DX, H = 0.01, 0.012
 

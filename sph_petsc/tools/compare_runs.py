@@ -17,7 +17,7 @@ import sys
 
 import numpy as np
 
-from ..checkpoint import Checkpoint, latest
+from ..io.checkpoint import Checkpoint, latest
 
 FIELDS = ("position", "velocity", "pressure")
 
@@ -84,7 +84,7 @@ def main(argv=None):
     snaps = [sorted(f for f in os.listdir(os.path.join(r, "snapshots")) if f.endswith(".h5"))
              if os.path.isdir(os.path.join(r, "snapshots")) else [] for r in (args.run_a, args.run_b)]
     if snaps[0] or snaps[1]:
-        from ..output import read_snapshot
+        from ..io.output import read_snapshot
 
         worst, all_bits = 0.0, snaps[0] == snaps[1]
         for name in sorted(set(snaps[0]) & set(snaps[1])):

@@ -26,12 +26,12 @@ import os
 import sys
 
 
-from ..analysis import crossings, extract  # noqa: F401  (re-exported)
+from ..post.analysis import crossings, extract  # noqa: F401  (re-exported)
 
 
 def signal(out, gauges=None):
     """(t, left - right) of a decay run: the wall gauges, or two named probes.gauges."""
-    from ..output import read_series
+    from ..io.output import read_series
 
     path = os.path.join(out, "probes.csv" if gauges else "wall_elevation.csv")
     header, data = read_series(path)
@@ -79,8 +79,8 @@ def main(argv=None):
     ap.add_argument("--out", help="output directory (default runs/<case>_decay)")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     args, rest = ap.parse_known_args(argv)
-    from ..config import ConfigError, load_case
-    from ..geometry import linear_period
+    from ..config.case import ConfigError, load_case
+    from ..physics.geometry import linear_period
 
     try:
         base = load_case(args.case, args.overrides)
@@ -96,8 +96,8 @@ def main(argv=None):
             "output.snapshots=false"])
     except ConfigError as e:
         return cli._fail(f"natural_period: error: {e}", cli.EXIT_BAD_INPUT)
-    from .. import runner
-    from ..simulation import COLLECTIVE_ERRORS
+    from ..run import runner
+    from ..run.simulation import COLLECTIVE_ERRORS
 
     comm = runner.start(rest)
 

@@ -24,19 +24,19 @@ import tempfile
 
 import numpy as np
 
-from ..analysis import first_period, hydrostatic_error, snapshots, wall_elevation
+from ..post.analysis import first_period, hydrostatic_error, snapshots, wall_elevation
 
 
 def main(argv=None):
-    from .. import runner
+    from ..run import runner
 
     ap = argparse.ArgumentParser(prog="validate", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", help="keep the runs here (default: a temporary directory)")
     args, rest = ap.parse_known_args(argv)
     comm = runner.start(rest)
     from .. import version
-    from ..config import load_case
-    from ..geometry import linear_period
+    from ..config.case import load_case
+    from ..physics.geometry import linear_period
 
     cases = runner.CASES
     tmp = tempfile.mkdtemp() if comm.Get_rank() == 0 and not args.out else None

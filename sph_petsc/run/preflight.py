@@ -34,8 +34,8 @@ import math
 
 from mpi4py import MPI
 
-from . import geometry
-from .config import FILE_COLUMNS, ROTATIONS, ConfigError, is_number
+from ..physics import geometry
+from ..config.case import FILE_COLUMNS, ROTATIONS, ConfigError, is_number
 
 BYTES_PER_PARTICLE = {2: 2500, 3: 4200}   # measured 2.45 KB (2D) and 4.15 KB (3D), rounded up
 FIXED_BYTES = 220 * 2 ** 20                # measured 180-200 MB per rank, rounded up
@@ -133,7 +133,7 @@ def check_petsc_options(case, petsc_args=()):
     """Refuse options PETSc rejects, naming the option (see the module docstring)."""
     from petsc4py import PETSc
 
-    from .ppe import ScopedOptions, solver_options
+    from ..parallel.ppe import ScopedOptions, solver_options
 
     s = case.solver
     if _ksp_accepts(ScopedOptions(solver_options(s.rtol, s.max_it, s.petsc_options, case.dim))):
@@ -165,7 +165,7 @@ MAX_STEPS = 1e9   # a billion steps: days for the smallest case (a mistyped t_en
 
 def fewest_steps(case):
     """The fewest steps the case can take: t_end / dt at a fixed step, else t_end over the
-    largest adaptive step, the body-force limit C sqrt(h / g) (sph_petsc.timestep) with
+    largest adaptive step, the body-force limit C sqrt(h / g) (sph_petsc.physics.timestep) with
     gravity alone."""
     tc = case.time
     if not tc.adaptive:
@@ -209,7 +209,7 @@ def check_motion(case, force=False):
     """
     if case.motion.type == "none" or force:
         return
-    from .motion import TankMotion
+    from ..physics.motion import TankMotion
 
     motion = TankMotion(case)
     m = case.motion

@@ -8,7 +8,7 @@
 ``SMACScheme.step`` runs, in order: exchange (migration, halo), relations (neighbours and
 the geometric sums), free surface, predictor, PPE system, solve, corrector, guards (with
 the shift), shift correction (optional), move.  Each stage's sums over the pairs are one
-compiled pass (:mod:`sph_petsc.fused`), and a halo update separates two stages that read
+compiled pass (:mod:`sph_petsc.sph.fused`), and a halo update separates two stages that read
 each other's results on the ghosts.
 
 Projection (``physics.projection``)
@@ -46,15 +46,15 @@ Density relaxation (``physics.density_relaxation_time`` tau; 0 = off)
 
 Shifting (``physics.shifting`` A; Lind et al. 2012): dr = -A h |u| dt grad C, a
 displacement proportional to dt (Skillen et al. 2013's form).  The guards (fluid-fluid
-collision, wall contact) are in :mod:`sph_petsc.operators`.
+collision, wall contact) are in :mod:`sph_petsc.sph.operators`.
 
 The flow is computed in the frame of the tank, where the walls are at rest: the tank's
-motion enters as the body force of that frame (:mod:`sph_petsc.motion`), e.g.
+motion enters as the body force of that frame (:mod:`sph_petsc.physics.motion`), e.g.
 f = (A w^2 sin(wt), -g) for a harmonic surge x_T = A sin(wt), and with a rotation the
 Euler, Coriolis and centrifugal terms, per particle.  The predictor takes f at t_n with
 u_n; the PPE's wall rows take each fluid neighbour's f at t_{n+1} with u*.
 
-The gate (``gate.speed`` V > 0, :func:`sph_petsc.geometry.gate_block`): a wall block against
+The gate (``gate.speed`` V > 0, :func:`sph_petsc.physics.geometry.gate_block`): a wall block against
 the water column's front face, translated upward by s(t) (``config.Gate.lift``) at every
 move, so that the water flows out under its rising lower edge, as in a dam-break
 experiment whose door is pulled up (Lauber & Hager 1998 give the opening time below which
@@ -73,10 +73,10 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from . import boundary, fused, operators as op
+from ..sph import boundary, fused, operators as op
 from .geometry import gate_ids
 from .motion import TankMotion
-from .neighbors import NeighbourSearch, cell_order
+from ..sph.neighbors import NeighbourSearch, cell_order
 
 
 
@@ -193,7 +193,7 @@ class SMACScheme:
 
     def body_force(self, t, x, u):
         """The body force of the tank frame per particle at positions x, velocities u:
-        (len(x), dim) (:class:`sph_petsc.motion.TankMotion`)."""
+        (len(x), dim) (:class:`sph_petsc.physics.motion.TankMotion`)."""
         return self.motion.force(t, x, u)
 
     # -- stages ----------------------------------------------------------------------

@@ -7,7 +7,7 @@ from mpi4py import MPI
 from numba import njit
 
 from .kernels import w
-from .particles import FLUID, per_particle
+from ..core.particles import FLUID, per_particle
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -185,7 +185,7 @@ class WallElevation(Gauges):
     """
 
     def __init__(self, case):
-        from .config import Gauge
+        from ..config.case import Gauge
 
         dx, length = case.particles.spacing, case.tank.size[0]
         xl, xr = case.probes.wall_gauges or (0.5 * dx, length - 0.5 * dx)

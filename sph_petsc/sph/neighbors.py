@@ -15,8 +15,8 @@ The result is a CSR structure ``(indptr, indices)`` over the query rows
 import numpy as np
 from numba import njit, prange
 
-from . import threads
-from .threads import chunk
+from ..core import threads
+from ..core.threads import chunk
 
 
 @njit(cache=True)
@@ -183,7 +183,7 @@ def cell_order(x, pid, radius):
 
     Stored in this order, a rank's particles meet every scan of a neighbour row in
     increasing index, so the PPE rows built from the scan come out sorted by column (one
-    adaptive insertion sort pass, :func:`sph_petsc.operators.ppe_blocks`), and the
+    adaptive insertion sort pass, :func:`sph_petsc.sph.operators.ppe_blocks`), and the
     neighbours of a particle lie close together in memory.  The SPH sums do not change:
     their order is the scan's, which depends on positions and pids only.
     """

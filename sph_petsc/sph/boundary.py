@@ -3,7 +3,7 @@
 Free surface
     A fluid particle is a free-surface particle when its support is partly empty by
     either of two tests on sums over fluid *and* wall neighbours
-    (the Neighbourhood's ``density`` and ``asymmetry``, :mod:`sph_petsc.operators`):
+    (the Neighbourhood's ``density`` and ``asymmetry``, :mod:`sph_petsc.sph.operators`):
 
     * kernel sum n_i < beta n_0, n_0 that of a full lattice: the number-density test of
       Koshizuka & Oka (1996, MPS; beta = 0.97 with their weight).  With h = 1.2 dx a
@@ -25,17 +25,17 @@ Walls
     Fixed wall particles fill the kernel support outside the fluid (``ceil(2h/dx - 1/2)``
     layers) and carry the wall velocity (zero in the tank frame) in the divergence, the
     mirrored or the fluid's velocity in the viscous term (``physics.wall_slip``,
-    :func:`sph_petsc.operators.wall_viscous_velocity`), and enter the free-surface sums.
+    :func:`sph_petsc.sph.operators.wall_viscous_velocity`), and enter the free-surface sums.
     Their pressure is a PPE unknown whose row couples to fluid neighbours only
-    (:func:`sph_petsc.operators.wall_rhs`): the weighted mean of the fluid pressure
+    (:func:`sph_petsc.sph.operators.wall_rhs`): the weighted mean of the fluid pressure
     continued by the body force, a symmetric, implicit form of the generalised wall
     condition of Adami, Hu & Adams (2012).  The matrix stays symmetric and positive
     definite (CG), and a hydrostatic field is an exact equilibrium (the corrected
     gradient sees the walls' linear continuation).  A wall particle without a fluid
     neighbour is left out of the system and keeps p = 0.
 
-    Fluid-wall contact is guarded by :func:`sph_petsc.operators.wall_contact`, and close
-    fluid pairs by the collision model :func:`sph_petsc.operators.fluid_contact`: surface
+    Fluid-wall contact is guarded by :func:`sph_petsc.sph.operators.wall_contact`, and close
+    fluid pairs by the collision model :func:`sph_petsc.sph.operators.fluid_contact`: surface
     particles carry p = 0, so only that keeps them apart where the surface runs up a wall.
 
     The alternatives that were measured and rejected are in docs/alternatives.md.
@@ -45,7 +45,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from .particles import FLUID, WALL
+from ..core.particles import FLUID, WALL
 
 
 class Row(IntEnum):
@@ -89,7 +89,7 @@ def classify(kind, density, asymmetry, n0, beta, gamma, fluid_neighbours, beta_a
     """Row code per owned particle: 0 = PPE unknown, DIRICHLET (surface) or EXCLUDED.
 
     ``density``, ``asymmetry`` and ``fluid_neighbours`` are the indicators of the owned
-    rows (:func:`sph_petsc.operators.geometry`).  Walls without a fluid neighbour are
+    rows (:func:`sph_petsc.sph.operators.geometry`).  Walls without a fluid neighbour are
     EXCLUDED; fluid particles failing either surface test are DIRICHLET.
     """
     surface = (kind == FLUID) & ((density < beta * n0) | ((asymmetry > gamma) & (density < beta_asym * n0)))

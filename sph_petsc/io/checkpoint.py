@@ -97,7 +97,7 @@ def write(comm, run_dir, step, t, parts, series, state):
     gathered = {k: comm.gather(np.ascontiguousarray(v), root=0) for k, v in per_rank.items()}
     path = os.path.join(directory(run_dir), f"ckpt_{step:09d}.h5")
     if comm.Get_rank() == 0:
-        from . import version as _version
+        from .. import version as _version
 
         version = _version()
         tmp = path + ".tmp"
@@ -212,11 +212,11 @@ def _reason(exc):
 
 def required_state():
     """The keys of a checkpoint's ``state`` that a resume reads without a default: the run
-    state's saved fields (sph_petsc.runstate), the simulation's (bounds, counters, PPE)
+    state's saved fields (sph_petsc.core.runstate), the simulation's (bounds, counters, PPE)
     and the outputs' (clock, snapshots, CSV lengths)."""
     from dataclasses import fields
 
-    from .runstate import RunState
+    from ..core.runstate import RunState
 
     return [f.name for f in fields(RunState) if f.metadata.get("saved")] + \
         ["case", "bounds", "rebalances", "migrations", "guard_counts", "phase_seconds", "ppe",
@@ -256,7 +256,7 @@ RESUMABLE = ("time.t_end", "output.checkpoint_interval", "output.progress_interv
 
 def resume_case(run_dir, overrides=()):
     """(checkpoint, case) to continue ``run_dir`` from its newest checkpoint, or ConfigError."""
-    from .config import ConfigError, apply_override, case_from_dict
+    from ..config.case import ConfigError, apply_override, case_from_dict
 
     if not os.path.isdir(run_dir):
         raise ConfigError("", f"--resume {run_dir}: no such run directory")

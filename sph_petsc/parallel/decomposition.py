@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 from mpi4py import MPI
 
-from .particles import Particles
+from ..core.particles import Particles
 
 
 class MigrationError(RuntimeError):

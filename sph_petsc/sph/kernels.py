@@ -6,7 +6,7 @@
 
 with C = 10/(7 pi) in 2D and C = 1/pi in 3D (Monaghan & Lattanzio 1985, the M4 B-spline).
 The support radius is 2h.  These are Numba scalar functions so that every operator in
-:mod:`sph_petsc.operators` inlines them; nothing here knows about particles or MPI.
+:mod:`sph_petsc.sph.operators` inlines them; nothing here knows about particles or MPI.
 """
 
 import math
@@ -77,10 +77,10 @@ def brookshaw_factor(r, h, alpha, eta2):
 
 
 class Kernel:
-    """The cubic spline (:mod:`sph_petsc.kernels`) at smoothing length h on particles of
+    """The cubic spline (:mod:`sph_petsc.sph.kernels`) at smoothing length h on particles of
     spacing dx: alpha_D, the particle volume V = dx^D, the Laplacian's guard
     eta^2 = 0.01 h^2 (:func:`brookshaw_factor`), W(dx) (the anti-clustering factor of
-    :class:`sph_petsc.operators.Neighbourhood`'s ``grad_c``) and the support radius 2h."""
+    :class:`sph_petsc.sph.operators.Neighbourhood`'s ``grad_c``) and the support radius 2h."""
 
     def __init__(self, dim, dx, h):
         self.dim, self.dx, self.h = dim, dx, h

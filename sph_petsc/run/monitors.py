@@ -1,10 +1,10 @@
 """What the time loop does besides stepping: outputs, checkpoints and the progress line,
-as monitors that :meth:`sph_petsc.simulation.Simulation.run` calls around the steps.
+as monitors that :meth:`sph_petsc.run.simulation.Simulation.run` calls around the steps.
 
 A monitor has four hooks, each collective where it writes:
 
 * ``start(sim, rs)``: before the first step of this segment;
-* ``step(sim, rs, stats)``: after every step (``stats``: :class:`sph_petsc.scheme.StepStats`);
+* ``step(sim, rs, stats)``: after every step (``stats``: :class:`sph_petsc.physics.scheme.StepStats`);
 * ``state()``: what it adds to a checkpoint's ``state`` to continue from it;
 * ``close(sim, rs)``: at the end of the segment, also after a collective error.
 
@@ -13,7 +13,7 @@ step), ``Checkpoints`` and ``Progress``.
 
 A monitor keeps what it needs from a checkpoint itself (``Outputs`` its clock, snapshot
 list and CSV lengths), and the time loop's own counters live in
-:class:`sph_petsc.runstate.RunState`.
+:class:`sph_petsc.core.runstate.RunState`.
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ import time
 
 import numpy as np
 
-from .output import ElevationCSV, SnapshotWriter, TimeSeriesCSV
-from .timestep import OutputClock
+from ..io.output import ElevationCSV, SnapshotWriter, TimeSeriesCSV
+from ..physics.timestep import OutputClock
 
 log = logging.getLogger("sph_petsc")
 
@@ -47,7 +47,7 @@ class Monitor:
 
 class Outputs(Monitor):
     """The wall-elevation CSV (and with it a moving tank's pose, ``motion.csv``), the probes
-    CSV and the snapshots, each on its interval of the output clock (:class:`sph_petsc.timestep.OutputClock`; probes at interval 0 every
+    CSV and the snapshots, each on its interval of the output clock (:class:`sph_petsc.physics.timestep.OutputClock`; probes at interval 0 every
     step).  A resumed run cuts the CSVs back to their length at the checkpoint and
     continues the snapshot series."""
 
@@ -119,7 +119,7 @@ class Outputs(Monitor):
 
 
 class Sensors(Monitor):
-    """The wall pressure sensors (:class:`sph_petsc.probes.WallSensors`) after every step,
+    """The wall pressure sensors (:class:`sph_petsc.sph.probes.WallSensors`) after every step,
     in ``sensors.csv`` (time, p_<name>...); the body force is that of the step's end."""
 
     def __init__(self, sim, st=None):

@@ -12,21 +12,22 @@ import time
 import numpy as np
 from mpi4py import MPI
 
-from . import checkpoint, geometry
-from . import threads as thread_kernels
-from .checkpoint import Checkpoint
-from .decomposition import MigrationError, SlabDecomposition
-from .kernels import SUPPORT
-from .particles import FLUID
+from ..io import checkpoint
+from ..physics import geometry
+from ..core import threads as thread_kernels
+from ..io.checkpoint import Checkpoint
+from ..parallel.decomposition import MigrationError, SlabDecomposition
+from ..sph.kernels import SUPPORT
+from ..core.particles import FLUID
 from .monitors import Checkpoints, Outputs, Progress, Sensors
-from .output import OutputError, check_writes, reset_writes, write_summary
-from .particles import Particles
-from .ppe import PPESolver, SolverError
-from .probes import Gauges, WallElevation, WallSensors
-from .scheme import SMACScheme
-from .runstate import RunState
-from .timestep import stable_dt
-from .timing import PHASES, Phases
+from ..io.output import OutputError, check_writes, reset_writes, write_summary
+from ..core.particles import Particles
+from ..parallel.ppe import PPESolver, SolverError
+from ..sph.probes import Gauges, WallElevation, WallSensors
+from ..physics.scheme import SMACScheme
+from ..core.runstate import RunState
+from ..physics.timestep import stable_dt
+from ..core.timing import PHASES, Phases
 
 log = logging.getLogger("sph_petsc")
 
@@ -89,15 +90,15 @@ def particle_work(parts):
 class Simulation:
     """A run of a case: ``Simulation(case, comm, out_dir).run()`` returns the summary.
 
-    ``resume``: a :class:`~sph_petsc.checkpoint.Checkpoint` (or its path) to continue
+    ``resume``: a :class:`~sph_petsc.io.checkpoint.Checkpoint` (or its path) to continue
     from instead of the initial state; ``stop``: a :class:`StopSignals` whose signal ends
-    the run at a step boundary with a checkpoint (sph_petsc.stop).
+    the run at a step boundary with a checkpoint (sph_petsc.core.stop).
     """
 
     def __init__(self, case, comm, out_dir, quiet=False, resume=None, stop=None, petsc_args=(), threads=1):
         self.case, self.comm, self.out_dir, self.quiet = case, comm, out_dir, quiet
         self.threads = threads
-        thread_kernels.use(threads)   # the kernels' threads; results do not depend on them (sph_petsc.threads)
+        thread_kernels.use(threads)   # the kernels' threads; results do not depend on them (sph_petsc.core.threads)
         self.petsc_args = list(petsc_args)   # the command line's PETSc options, kept for a resume
         self.rank, self.size = comm.Get_rank(), comm.Get_size()
         self.t_created = time.perf_counter()
@@ -313,7 +314,7 @@ class Simulation:
         self.outputs = Outputs(self, st)
         self.monitors = [self.outputs] + ([Sensors(self, st)] if self.sensors else []) + \
             [Checkpoints(self, st, rs.t)] + ([] if self.quiet else [Progress(self)])
-        from . import version
+        from .. import version
 
         tc = case.time
         summary = {"case": case.name, "version": comm.bcast(version() if self.rank == 0 else None),

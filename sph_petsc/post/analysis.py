@@ -2,7 +2,7 @@
 ``sph_petsc.tools.validate``, the benchmarks and the studies (files only: no MPI, no PETSc).
 
 Reading a run: :func:`summary`, :func:`snapshots`, :func:`wall_elevation` (and
-:func:`sph_petsc.output.read_series` for any CSV record).
+:func:`sph_petsc.io.output.read_series` for any CSV record).
 Measurements: :func:`hydrostatic_error` and :func:`hydrostatic_rms` (still water against
 p = rho g (h - z)), :func:`velocity_noise` (particle-scale velocity noise),
 :func:`first_period` and :func:`extract` (sloshing periods and damping from a record),
@@ -23,13 +23,13 @@ import statistics
 
 import numpy as np
 
-from .kernels import Kernel, w as kernel_w
-from .neighbors import neighbour_lists
-from .operators import Neighbourhood
-from .output import read_series, read_snapshot
-from .particles import FLUID
-from .probes import surge_front
-from .timing import PHASES
+from ..sph.kernels import Kernel, w as kernel_w
+from ..sph.neighbors import neighbour_lists
+from ..sph.operators import Neighbourhood
+from ..io.output import read_series, read_snapshot
+from ..core.particles import FLUID
+from ..sph.probes import surge_front
+from ..core.timing import PHASES
 
 
 # -- reading a run -------------------------------------------------------------------
@@ -40,7 +40,7 @@ def summary(run_dir):
 
 
 def snapshots(run_dir):
-    """Every snapshot of the run, in time order (:func:`sph_petsc.output.read_snapshot`)."""
+    """Every snapshot of the run, in time order (:func:`sph_petsc.io.output.read_snapshot`)."""
     d = os.path.join(run_dir, "snapshots")
     return [read_snapshot(os.path.join(d, f)) for f in sorted(os.listdir(d)) if f.endswith(".h5")]
 
@@ -132,7 +132,7 @@ def reference_points(path):
 
 def front_record(run_dir, dx, a, g):
     """(T, Z) of the surge front of a 2D dam break in its snapshots, in Martin & Moyce's
-    units: T = t sqrt(2 g / a), Z = x_front / a (front: :func:`sph_petsc.probes.surge_front`)."""
+    units: T = t sqrt(2 g / a), Z = x_front / a (front: :func:`sph_petsc.sph.probes.surge_front`)."""
     ts, zs = [], []
     for d in snapshots(run_dir):
         ts.append(d["time"] * math.sqrt(2 * g / a))
@@ -336,7 +336,7 @@ def pitch_sloshing_linear(length, depth, pivot_z, rates, t, xi, modes=60):
     (from the tank's centre, +x positive), at the times ``t``.
 
     ``rates(t)`` gives (theta, theta') of the pitch angle [rad] (positive lowers the +x end,
-    sph_petsc.motion), which must start from rest (theta = theta' = theta'' = 0 at t = 0,
+    sph_petsc.physics.motion), which must start from rest (theta = theta' = theta'' = 0 at t = 0,
     e.g. with a ramp); ``pivot_z`` is the pivot's height above the floor.
 
     In the lab frame the flow is irrotational; with the tank-frame coordinates (xi, z) and

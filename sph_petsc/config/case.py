@@ -129,7 +129,7 @@ class Fluid:
 
 @dataclass(frozen=True)
 class Time:
-    dt: typing.Union[float, Literal["auto"]]   # fixed time step [s], or auto (sph_petsc.timestep)
+    dt: typing.Union[float, Literal["auto"]]   # fixed time step [s], or auto (sph_petsc.physics.timestep)
     t_end: float                      # end time [s]
     output_interval: float = ranged(0.1, 0)  # HDF5 snapshot interval [s]; 0 = none
     cfl: float = ranged(0.25, 0, 1, lo_open=True)  # C of the step limits C h/|u|max and C sqrt(h/|f|); fixed dt: warn past C h/|u|max
@@ -199,7 +199,7 @@ def read_motion_file(path):
 
 @dataclass(frozen=True)
 class Harmonic:
-    """One degree of freedom q = mean + rate t + A sin(2 pi t / T + phase) (sph_petsc.motion)."""
+    """One degree of freedom q = mean + rate t + A sin(2 pi t / T + phase) (sph_petsc.physics.motion)."""
     amplitude: float = ranged(0.0, 0)  # A [m] for surge / sway / heave, [motion.angle_unit] for roll / pitch / yaw
     period: float = ranged(1.0, 0, lo_open=True)  # T [s]
     phase: float = 0.0                # [motion.angle_unit]; 90 deg gives A cos(2 pi t / T)
@@ -209,7 +209,7 @@ class Harmonic:
 
 @dataclass(frozen=True)
 class Motion:
-    """The tank's motion, applied as the body force of the tank frame (sph_petsc.motion)."""
+    """The tank's motion, applied as the body force of the tank frame (sph_petsc.physics.motion)."""
     type: Literal["none", "harmonic", "file"] = "none"   # none; harmonic: the shorthand below and/or one harmonic per degree of freedom; file: the record in motion.file
     axis: Literal["x", "y"] = "x"     # shorthand: direction of x_T = A sin(2 pi t / T) (y in 3D only)
     amplitude: float = ranged(0.0, 0)  # shorthand: A of x_T = A sin(2 pi t / T) [m]
@@ -297,7 +297,7 @@ class Physics:
     fluid_contact_time: float = ranged(0.0, 0, note="(0 = the whole impulse every step)")  # the collision as a rate: its impulse scaled by min(1, dt / tau), tau = this * h / sqrt(2 g depth) (scheme.SMACScheme.guards); 0 = the whole impulse every step
     shifting: float = ranged(2.0, 0, 100)  # A of the particle shifting D = A h |u| dt (Lind et al. 2012); 0 = off
     shifting_correction: bool = False  # Taylor-correct u and p of shifted particles (Lind et al. 2012, eq. 23)
-    projection: Literal["consistent", "increment"] = "consistent"   # PPE form, see sph_petsc.scheme
+    projection: Literal["consistent", "increment"] = "consistent"   # PPE form, see sph_petsc.physics.scheme
     density_relaxation_time: float = ranged(0.05, 0, note="(0 = off)")  # tau of the density relaxation in the PPE (Asai et al. 2012) [s]; 0 = off
     density_relaxation_band: float = ranged(0.01, 0, 1, hi_open=True)  # |1 - n/n0| below this is not relaxed
 
@@ -396,7 +396,7 @@ class WallSensor:
     at: tuple[float, ...]             # the sensor's centre on a wall or structure face [x, (y,) z] [m]
     normal: Literal["+x", "-x", "+y", "-y", "+z", "-z"]   # the face's normal, pointing into the fluid
     diameter: float = ranged(0.0, 0)  # sensing disc (3D) or segment (2D) on the face [m]; 0 = a point
-    rate: float = ranged(0.0, 0, note="(0 = the record as computed)")  # the experiment's sampling rate [Hz]: the sampled record is the bin means at this rate (sph_petsc.analysis.bin_means)
+    rate: float = ranged(0.0, 0, note="(0 = the record as computed)")  # the experiment's sampling rate [Hz]: the sampled record is the bin means at this rate (sph_petsc.post.analysis.bin_means)
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ Snapshot layout (one file per output time, ``snapshots/snap_NNNNN.h5``)::
     /pressure  (N,)   float64   Pa
     /kind      (N,)   int8      0 fluid, 1 wall
     /gid       (N,)   int64     persistent particle id (independent of the rank count)
-    /lab_position (N, D) float64  m, lab frame (a moving tank only; sph_petsc.motion)
+    /lab_position (N, D) float64  m, lab frame (a moving tank only; sph_petsc.physics.motion)
     attrs: time [s], step, dim, ranks, case (the validated case as YAML)
 
 Rows are in rank order (rank 0's particles first), not sorted by gid.  Under mpirun with

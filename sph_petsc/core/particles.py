@@ -3,10 +3,10 @@
 Two different numberings exist and are kept apart:
 
 * ``pid`` - the *persistent* particle id, fixed at generation (see
-  :mod:`sph_petsc.geometry`), independent of the number of ranks; written to every
+  :mod:`sph_petsc.physics.geometry`), independent of the number of ranks; written to every
   snapshot as ``gid``;
 * the PPE row number - contiguous per rank, offset by an exclusive scan, equal to PETSc's
-  row ownership; recomputed every step (:mod:`sph_petsc.scheme`).
+  row ownership; recomputed every step (:mod:`sph_petsc.physics.scheme`).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ class Particles:
     """x (N, D), u (N, D), p (N,), kind (N,) int8, pid (N,) int64, p_rate (N,); rows < n_owned
     are owned.  ``p_rate`` is the last step's pressure change per unit time,
     (p_n - p_{n-1}) / dt_{n-1}, from which the PPE's initial guess is extrapolated
-    (:meth:`sph_petsc.scheme.SMACScheme._guess`); 0 at the start."""
+    (:meth:`sph_petsc.physics.scheme.SMACScheme._guess`); 0 at the start."""
 
     FIELDS = ("x", "u", "p", "kind", "pid", "p_rate")
 

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .config import DOFS, ROTATIONS, TRANSLATIONS, read_motion_file
+from ..config.case import DOFS, ROTATIONS, TRANSLATIONS, read_motion_file
 
 
 class Harmonic:

@@ -5,7 +5,7 @@ Notation: ``r_ij = x_i - x_j``, ``r = |r_ij|``, ``grad_i W_ij = dW/dr(r) r_ij / 
 particle, fluid or wall, carries the same volume).  Rows ``i`` are the owned particles
 ``0 .. n_rows-1``; neighbours ``j`` are any local particle (owned or ghost).  Wall particles
 take part in the sums with their own state (the wall velocity, and a pressure from the PPE
-rows of :func:`wall_rhs`); see :mod:`sph_petsc.boundary` for the wall treatment.
+rows of :func:`wall_rhs`); see :mod:`sph_petsc.sph.boundary` for the wall treatment.
 
 Each function states the discrete formula it evaluates.  The compiled kernels (``_name``)
 take plain arrays; the functions that the scheme calls take a :class:`Neighbourhood` (the
@@ -20,10 +20,10 @@ import numpy as np
 from numba import njit, prange
 
 from .boundary import DIRICHLET, EXCLUDED, Row  # noqa: F401  (Row: re-exported)
-from .csr import sort_segment
+from ..core.csr import sort_segment
 from .kernels import Kernel, brookshaw_factor, dwdr, w, w_dwdr  # noqa: F401  (Kernel, brookshaw_factor: re-exported)
-from .particles import FLUID, WALL, Kind, per_particle  # noqa: F401  (Kind: re-exported)
-from .threads import chunk, kernel
+from ..core.particles import FLUID, WALL, Kind, per_particle  # noqa: F401  (Kind: re-exported)
+from ..core.threads import chunk, kernel
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
@@ -152,7 +152,7 @@ class Neighbourhood:
     * ``density``: the kernel sum n_i = W(0) + sum_j W_ij (fluid and wall neighbours);
     * ``asymmetry``: s_i = h |sum_j V_j grad_i W_ij|, 0 in a full lattice and about 0.56
       with a half-empty support (h = 1.2 dx), growing under compression;
-      :func:`sph_petsc.boundary.classify` finds the free surface from n and s;
+      :func:`sph_petsc.sph.boundary.classify` finds the free surface from n and s;
     * ``grad_c``: grad C_i = sum_j V_j grad_i W_ij with the anti-clustering factor
       1 + 0.2 (W_ij / W(dx))^4 of Lind et al. (2012, eq. 22), which separates pairs much
       closer than dx (for :func:`shifting`);

@@ -19,7 +19,7 @@ import os
 import subprocess
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CASES = os.path.join(ROOT, "cases")
 
 
@@ -75,9 +75,9 @@ def start(petsc_args=(), quiet=True):
 
 
 def run(case, out, comm=None, *, quiet=True, resume=None, stop=None, petsc_args=(), threads=1):
-    """Run ``case`` (a :class:`sph_petsc.config.Case`) into ``out`` on ``comm``'s ranks
+    """Run ``case`` (a :class:`sph_petsc.config.case.Case`) into ``out`` on ``comm``'s ranks
     (default: :func:`start`'s); collective.  Returns the summary; a collective error
-    (:data:`sph_petsc.simulation.COLLECTIVE_ERRORS`) propagates after summary.json."""
+    (:data:`sph_petsc.run.simulation.COLLECTIVE_ERRORS`) propagates after summary.json."""
     from .simulation import Simulation
 
     comm = comm if comm is not None else start(petsc_args, quiet)

@@ -36,7 +36,7 @@ Internal structures (``case.structures``):
   whose centre lies inside them, and the fluid site that would sit there is not
   generated.
 
-They get the same boundary treatment as the tank walls (:mod:`sph_petsc.boundary`) and,
+They get the same boundary treatment as the tank walls (:mod:`sph_petsc.sph.boundary`) and,
 like the walls, are at rest in the tank frame, i.e. they move with the tank.  A structure
 at least 2 spacings thick keeps fluid particles on its two sides out of each other's
 support (2h = 2.4 dx).
@@ -50,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .particles import FLUID, WALL
+from ..core.particles import FLUID, WALL
 
 
 def cells(length, dx):

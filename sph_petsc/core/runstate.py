@@ -5,7 +5,7 @@ Each field of :class:`RunState` says in its metadata whether it is ``saved`` (wr
 the checkpoint's ``state`` under its own name and read back by :meth:`RunState.restore`)
 and under which ``summary`` key it is reported.  A new counter of the time loop is one
 field here: the checkpoint, the resume and the summary follow from it.  The per-step
-series (CG iterations and Δt) are datasets of the checkpoint file (sph_petsc.checkpoint).
+series (CG iterations and Δt) are datasets of the checkpoint file (sph_petsc.io.checkpoint).
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ class RunState:
 
     @classmethod
     def restore(cls, ck):
-        """The state at a checkpoint (a :class:`~sph_petsc.checkpoint.Checkpoint`): the
+        """The state at a checkpoint (a :class:`~sph_petsc.io.checkpoint.Checkpoint`): the
         saved fields, the step, time and series, and one more segment."""
         st = ck.state
         rs = cls(**{f.name: st[f.name] for f in fields(cls) if f.metadata.get("saved")})

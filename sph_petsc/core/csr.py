@@ -1,5 +1,5 @@
-"""Small compiled helpers on CSR rows, shared by the PPE's assembly (:mod:`sph_petsc.operators`,
-:mod:`sph_petsc.fused`) and its solver (:mod:`sph_petsc.ppe`); no SPH, no MPI, no PETSc."""
+"""Small compiled helpers on CSR rows, shared by the PPE's assembly (:mod:`sph_petsc.sph.operators`,
+:mod:`sph_petsc.sph.fused`) and its solver (:mod:`sph_petsc.parallel.ppe`); no SPH, no MPI, no PETSc."""
 
 from numba import njit
 
@@ -8,7 +8,7 @@ from numba import njit
 def sort_segment(cols, vals, a, b):
     """Insertion sort of cols[a:b] (vals alongside).  Adaptive: O(b - a) on a sorted
     segment, which is what a row of particles stored in cell order gives
-    (:func:`sph_petsc.neighbors.cell_order`), plus one move per inversion."""
+    (:func:`sph_petsc.sph.neighbors.cell_order`), plus one move per inversion."""
     for k in range(a + 1, b):
         c, v = cols[k], vals[k]
         m = k - 1

@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 from petsc4py import PETSc
 
-from .csr import sort_segment
+from ..core.csr import sort_segment
 
 
 class SolverError(RuntimeError):
@@ -295,7 +295,7 @@ class PPESolver:
     retries = property(lambda self: self.policy.retries)
     wasted_iterations = property(lambda self: self.policy.wasted_iterations)
 
-    # -- checkpoints (sph_petsc.checkpoint) -----------------------------------------
+    # -- checkpoints (sph_petsc.io.checkpoint) -----------------------------------------
     def state(self):
         """The counters that decide the next solves (the same on every rank), as a dict."""
         d = {k: getattr(self.policy, k) for k in ReusePolicy.STATE}

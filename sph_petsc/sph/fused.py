@@ -1,18 +1,18 @@
 """The step's passes over the pairs, one compiled pass per stage (no MPI, no PETSc).
 
-A stage of :class:`sph_petsc.scheme.SMACScheme` needs several sums over the same
+A stage of :class:`sph_petsc.physics.scheme.SMACScheme` needs several sums over the same
 neighbour rows: the predictor the viscous term and the gradient of p_n, the PPE the
 divergence of u*, the wall rows' right-hand side, the surface test of the density
 relaxation and the matrix entries, the guards the collision, the wall contact and the
 shift.  Each sum is defined, with its formula and reference, by one reference operator
-of :mod:`sph_petsc.operators`; here each stage evaluates its sums in **one** loop over a
+of :mod:`sph_petsc.sph.operators`; here each stage evaluates its sums in **one** loop over a
 row's neighbours, so that the pairs' data are read once per stage instead of once per
 operator.  The formulas are the operators' own, term for term; ``tests/test_fused.py``
 checks every stage against the composition of the reference operators.
 
 Between two stages there is a halo update (the next stage reads the previous one's
 result on the ghosts), so this is the fewest passes the data dependencies allow:
-geometry (:func:`sph_petsc.operators.geometry`), the wall velocity, the predictor, the PPE
+geometry (:func:`sph_petsc.sph.operators.geometry`), the wall velocity, the predictor, the PPE
 system, the corrector, the guards.
 """
 
@@ -20,26 +20,26 @@ import numpy as np
 from numba import njit, prange
 
 from .boundary import DIRICHLET, EXCLUDED
-from .csr import sort_segment
+from ..core.csr import sort_segment
 from .operators import _block_sizes, pressure_acceleration_row, shift_row
-from .particles import FLUID, WALL
-from .threads import chunk, kernel
+from ..core.particles import FLUID, WALL
+from ..core.threads import chunk, kernel
 
 
 @kernel(cache=True, fastmath=True, error_model="numpy")
 def predict(x, u, u_visc, p, kind, lmat, n_rows, indptr, indices, gk, fk, nu, rho, force, dt, consistent, n_chunks):
     """u* and G p_n on the owned rows, one pass:
 
-    * ``nu lap u_i``: :func:`~sph_petsc.operators.viscous_acceleration` on ``u_visc``
+    * ``nu lap u_i``: :func:`~sph_petsc.sph.operators.viscous_acceleration` on ``u_visc``
       (the walls carrying the velocity of
-      :func:`~sph_petsc.operators.wall_viscous_velocity`); skipped when ``nu`` = 0;
+      :func:`~sph_petsc.sph.operators.wall_viscous_velocity`); skipped when ``nu`` = 0;
     * ``G p_i = L_i sum_j V_j (p_j - p_i) grad_i W_ij``:
-      :func:`~sph_petsc.operators.pressure_acceleration` times -rho;
+      :func:`~sph_petsc.sph.operators.pressure_acceleration` times -rho;
     * fluid: u*_i = u_i + dt (nu lap u_i + f_i), and - dt G p_i / rho in the increment form;
       walls: u*_i = u_i + dt f_i in the consistent form (the body force in the source,
-      :mod:`sph_petsc.scheme`), else u_i.
+      :mod:`sph_petsc.physics.scheme`), else u_i.
 
-    ``force``: the body force per particle, (len(x), dim) (:mod:`sph_petsc.motion`).
+    ``force``: the body force per particle, (len(x), dim) (:mod:`sph_petsc.physics.motion`).
 
     Returns (u*, G p): u* with room for the ghost rows (``len(x)`` rows; the ghosts are the
     halo's to fill), G p on the owned rows (zero on walls).
@@ -93,12 +93,12 @@ def ppe_system(x, u_star, p_ref, kind, row, own_num, fixed_diag, dirichlet, lmat
     """The PPE's rows, split as MPIAIJ stores them, and their right-hand side, in one pass.
 
     The matrix and the Dirichlet and moment terms are those of
-    :func:`sph_petsc.operators.ppe_blocks`; the source of an unknown row i is
+    :func:`sph_petsc.sph.operators.ppe_blocks`; the source of an unknown row i is
 
-    * fluid: -(rho/dt) div u*_i (:func:`~sph_petsc.operators.divergence`), less
+    * fluid: -(rho/dt) div u*_i (:func:`~sph_petsc.sph.operators.divergence`), less
       (rho/dt) r (1 - n_i/n_0)_band for the density relaxation at ``relax_rate`` r = 1/tau
       where no neighbour (nor i) is a free-surface particle (``physics.density_relaxation_time``);
-    * wall: :func:`~sph_petsc.operators.wall_rhs` with the wall pressure ``p_ref`` and each
+    * wall: :func:`~sph_petsc.sph.operators.wall_rhs` with the wall pressure ``p_ref`` and each
       fluid neighbour's body force ``force[j]`` ((len(x), dim)).
 
     ``grad_p`` (fluid rows, or 0 rows): the moment correction -V_i m_i . grad_p_i.
@@ -221,7 +221,7 @@ def ppe_system(x, u_star, p_ref, kind, row, own_num, fixed_diag, dirichlet, lmat
                 if relax and not touches:
                     dev = 1.0 - density[i] / n0
                     dev = np.sign(dev) * max(abs(dev) - band, 0.0)
-                    src -= rho * relax_rate / dt * dev   # alpha = dt / tau (sph_petsc.scheme)
+                    src -= rho * relax_rate / dt * dev   # alpha = dt / tau (sph_petsc.physics.scheme)
             b = vol * src + bd
             if consistent and not wall_i:
                 mg = 0.0
@@ -236,7 +236,7 @@ def ppe_system(x, u_star, p_ref, kind, row, own_num, fixed_diag, dirichlet, lmat
 @kernel(cache=True, fastmath=True, error_model="numpy")
 def correct(x, p, kind, lmat, n_rows, indptr, indices, gk, rho, dt, u_star, n_chunks):
     """u_{n+1} = u*_i - (dt/rho) G p_i on fluid rows (G of
-    :func:`~sph_petsc.operators.pressure_acceleration`), 0 on walls (at rest); with room
+    :func:`~sph_petsc.sph.operators.pressure_acceleration`), 0 on walls (at rest); with room
     for the ghost rows (the halo's to fill)."""
     dim = x.shape[1]
     out = np.empty((x.shape[0], dim))
@@ -255,7 +255,7 @@ def correct(x, p, kind, lmat, n_rows, indptr, indices, gk, rho, dt, u_star, n_ch
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
 def _wall_contact_row(x, v, i, near, n_near):
-    """:func:`~sph_petsc.operators.wall_contact` on row i of ``v``, over the wall
+    """:func:`~sph_petsc.sph.operators.wall_contact` on row i of ``v``, over the wall
     particles ``near[:n_near]`` closer than the contact radius; returns the contacts."""
     dim = x.shape[1]
     hits = 0
@@ -280,10 +280,10 @@ def _wall_contact_row(x, v, i, near, n_near):
 def guards_and_shift(x, u, kind, surface, grad_c, n_rows, indptr, indices, r_fluid, restitution, r_wall, h, dt,
                      shifting, n_chunks):
     """The guards on u_{n+1} and the shift, row by row, in the order of the reference
-    operators: the fluid-fluid collision (:func:`~sph_petsc.operators.fluid_contact`, on
+    operators: the fluid-fluid collision (:func:`~sph_petsc.sph.operators.fluid_contact`, on
     the velocities before any collision, ``r_fluid`` > 0), the wall contact on the velocity
-    (:func:`~sph_petsc.operators.wall_contact`, ``r_wall`` > 0), the shift
-    (:func:`~sph_petsc.operators.shifting` with the guarded velocity, ``shifting`` > 0) and
+    (:func:`~sph_petsc.sph.operators.wall_contact`, ``r_wall`` > 0), the shift
+    (:func:`~sph_petsc.sph.operators.shifting` with the guarded velocity, ``shifting`` > 0) and
     the wall contact on the shift.  One pass over a row's neighbours finds the close
     fluid pairs and the close walls; the wall contacts then visit those walls only.
 

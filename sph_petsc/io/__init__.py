@@ -1,0 +1,1 @@
+"""Files: output writers and readers, checkpoints."""

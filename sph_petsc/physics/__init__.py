@@ -1,0 +1,1 @@
+"""The method: the initial lattice, tank motion, the time-step limits, the SMAC scheme."""

@@ -1,0 +1,1 @@
+"""After a run: the metrics of a run directory."""

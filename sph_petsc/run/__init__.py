@@ -1,0 +1,1 @@
+"""Running a case: the time loop, its monitors, preflight checks, the runner."""

@@ -1,0 +1,1 @@
+"""SPH sums: kernels, neighbour search, row codes, reference operators, the fused passes, sensors' interpolations."""
