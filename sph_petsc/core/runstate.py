@@ -33,7 +33,6 @@ class RunState:
     speed: float = _kept(default=0.0)             # max |u| after the last step (the next dt's CFL)
     limit: str = _kept(default="fixed")           # what limited the last dt (timestep.stable_dt)
     max_speed: float = _kept("max_speed", 0.0)
-    max_elev: list = _kept(factory=lambda: [-np.inf, -np.inf])   # the wall gauges' maxima (left, right)
     cfl_warned: bool = _kept(default=False)
     wall_seconds: float = _kept(default=0.0)      # the time loop's wall time up to the last checkpoint
     segments: int = _kept("segments", 1)          # 1 + the resumes
@@ -51,7 +50,6 @@ class RunState:
     def saved(self):
         """The saved fields, for the checkpoint's ``state`` (JSON)."""
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.metadata.get("saved")}
-        out["max_elev"] = [float(v) for v in out["max_elev"]]
         out["wall_seconds"] = self.elapsed()
         return out
 
@@ -61,7 +59,6 @@ class RunState:
         saved fields, the step, time and series, and one more segment."""
         st = ck.state
         rs = cls(**{f.name: st[f.name] for f in fields(cls) if f.metadata.get("saved")})
-        rs.max_elev = [float(v) for v in rs.max_elev]
         rs.step, rs.t = ck.step, ck.time
         rs.iterations, rs.dts = list(ck.iterations), list(ck.dt)
         rs.segments += 1
@@ -89,8 +86,5 @@ class RunState:
             "wall_seconds": wall, "seconds_per_step": wall / max(self.step, 1),
             "dt_min": float(dts.min()), "dt_mean": float(dts.mean()), "dt_max": float(dts.max()),
             "ppe_iterations_mean": float(its.mean()), "ppe_iterations_max": int(its.max()),
-            # nan: the gauge was dry at every sample
-            **{f"max_wall_elevation_{side}": float(v) if np.isfinite(v) else float("nan")
-               for side, v in zip(("left", "right"), self.max_elev)},
         })
         return out

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import time
 
+from .state import per_rank
+
 PHASES = ("neighbours", "halo", "operators", "ppe_assembly", "ppe_solve", "output")
 
 _STAGE_NAMES = {"neighbours": "SPH neighbours", "halo": "SPH halo exchange", "operators": "SPH operators",
@@ -16,9 +18,10 @@ class Phases:
     ``with phases("halo"): ...`` times the block.  A step enters some forty phases, so the
     context manager is a small object reused per phase rather than a generator."""
 
-    def __init__(self):
+    def __init__(self, comm=None):
         from petsc4py import PETSc
 
+        self.comm = comm   # for the state interface (sph_petsc.core.state): gathers and reductions
         self.seconds = dict.fromkeys(PHASES, 0.0)
         self._timers = {k: _Timer(self, k, PETSc.Log.Stage(_STAGE_NAMES[k])) for k in PHASES}
 
@@ -27,6 +30,21 @@ class Phases:
 
     def reset(self):
         self.seconds = dict.fromkeys(PHASES, 0.0)
+
+    # -- the state interface (sph_petsc.core.state) ------------------------------------
+    def state(self):
+        """Every rank's phase times (collective)."""
+        return {"phase_seconds": self.comm.allgather(dict(self.seconds))}
+
+    def restore(self, state, same_ranks):
+        """This rank's times on the same rank count, else the slowest rank's."""
+        self.seconds = per_rank(state["phase_seconds"], self.comm.Get_rank(), same_ranks, merge=max)
+
+    def summary(self):
+        """The slowest rank's time per phase (collective)."""
+        from mpi4py import MPI
+
+        return {"phase_seconds": {k: self.comm.allreduce(self.seconds[k], op=MPI.MAX) for k in PHASES}}
 
 
 class _Timer:

@@ -212,15 +212,16 @@ def _reason(exc):
 
 def required_state():
     """The keys of a checkpoint's ``state`` that a resume reads without a default: the run
-    state's saved fields (sph_petsc.core.runstate), the simulation's (bounds, counters, PPE)
-    and the outputs' (clock, snapshots, CSV lengths)."""
+    state's saved fields (sph_petsc.core.runstate) and the components' (sph_petsc.core.state:
+    the slabs' bounds and counters, the guard counts, the phase times, the PPE's counters,
+    the output clock, the outputs' snapshots, CSV lengths and maxima, the next checkpoint)."""
     from dataclasses import fields
 
     from ..core.runstate import RunState
 
     return [f.name for f in fields(RunState) if f.metadata.get("saved")] + \
         ["case", "bounds", "rebalances", "migrations", "guard_counts", "phase_seconds", "ppe",
-         "clock", "snap_index", "snapshots", "csv_bytes"]
+         "clock", "snap_index", "snapshots", "csv_bytes", "max_elev", "next_checkpoint"]
 
 
 def upgrade_case(raw):

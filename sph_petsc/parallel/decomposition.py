@@ -65,6 +65,21 @@ class SlabDecomposition:
         if self.size > 1:
             self.graph = self.comm.Create_dist_graph_adjacent(self.partners, self.partners, reorder=False)
 
+    # -- the state interface (sph_petsc.core.state) ------------------------------------
+    def state(self):
+        """The slab bounds and the counts of rebalances and migrations."""
+        return {"bounds": self.bounds.tolist(), "rebalances": self.n_rebalance, "migrations": self.n_migrations}
+
+    def restore(self, state, same_ranks):
+        """The bounds of the same rank count (bit for bit); the counts go on from the checkpoint's."""
+        if same_ranks:
+            self.set_bounds(state["bounds"])
+        self.n_rebalance += state["rebalances"]
+        self.n_migrations += state["migrations"]
+
+    def summary(self):
+        return {"rebalances": self.n_rebalance, "migrations": self.n_migrations}
+
     def set_bounds(self, bounds):
         """Restore slab bounds (from a checkpoint written on the same rank count)."""
         if len(bounds) != self.size + 1:

@@ -296,16 +296,19 @@ class PPESolver:
     wasted_iterations = property(lambda self: self.policy.wasted_iterations)
 
     # -- checkpoints (sph_petsc.io.checkpoint) -----------------------------------------
+    # -- the state interface (sph_petsc.core.state) ------------------------------------
     def state(self):
-        """The counters that decide the next solves (the same on every rank), as a dict."""
+        """The counters that decide the next solves (the same on every rank), under ``ppe``."""
         d = {k: getattr(self.policy, k) for k in ReusePolicy.STATE}
         d.update(rows_assembled=int(self.rows_assembled), systems=int(self.systems),
                  _layout=[int(r) for r in self._layout] if self._layout else None)
-        return d
+        return {"ppe": d}
 
-    def restore(self, state, same_layout=True):
+    def restore(self, state, same_ranks=True):
         """Continue from :meth:`state`; the next solve builds a fresh preconditioner, as it
-        does after the checkpoint in the run that wrote it (:meth:`rebuild_next`)."""
+        does after the checkpoint in the run that wrote it (:meth:`rebuild_next`).  The row
+        layout is kept only on the same rank count."""
+        state, same_layout = state["ppe"], same_ranks
         for k in ReusePolicy.STATE:
             setattr(self.policy, k, state.get(k, 0))   # (a key a later version added starts at 0)
         self.rows_assembled, self.systems = state["rows_assembled"], state["systems"]

@@ -1,19 +1,25 @@
-"""What the time loop does besides stepping: outputs, checkpoints and the progress line,
-as monitors that :meth:`sph_petsc.run.simulation.Simulation.run` calls around the steps.
+"""What the time loop does besides stepping: outputs, sensors, checkpoints and the
+progress line, as monitors that :meth:`sph_petsc.run.simulation.Simulation.run` calls
+around the steps.
 
-A monitor has four hooks, each collective where it writes:
+A monitor is built from a :class:`RunContext` (the case, the ranks, the run directory,
+the phase timers, the tank's motion and the checkpoint writer: nothing else of the
+simulation) and sees each step through a :class:`StepView`.  Its hooks, each collective
+where it writes:
 
-* ``start(sim, rs)``: before the first step of this segment;
-* ``step(sim, rs, stats)``: after every step (``stats``: :class:`sph_petsc.physics.scheme.StepStats`);
-* ``state()``: what it adds to a checkpoint's ``state`` to continue from it;
-* ``close(sim, rs)``: at the end of the segment, also after a collective error.
+* ``wanted(ctx)`` (class method): whether this case needs it;
+* ``schedule``: the output streams {name: interval} the steps land on (the time stepper's
+  clock, :class:`sph_petsc.physics.timestep.TimeStepper`); the names due after a step
+  are in ``view.due``;
+* ``start(view)``: before the first step of this segment (``view.fresh``: not a resume);
+* ``step(view)``: after every step;
+* ``failed(view)``: the run has blown up at this step (before the error is raised);
+* ``close()``: at the end of the segment, also after a collective error;
+* the state interface (:mod:`sph_petsc.core.state`): ``state()``, ``restore(state,
+  same_ranks)`` and ``summary()``.
 
-``Outputs`` (wall elevation, probes, snapshots), ``Sensors`` (wall pressure sensors, every
-step), ``Checkpoints`` and ``Progress``.
-
-A monitor keeps what it needs from a checkpoint itself (``Outputs`` its clock, snapshot
-list and CSV lengths), and the time loop's own counters live in
-:class:`sph_petsc.core.runstate.RunState`.
+:data:`MONITORS` lists them in the order they run; adding an output is a class here and
+an entry in that list.
 """
 
 from __future__ import annotations
@@ -22,148 +28,222 @@ import logging
 import math
 import os
 import time
+from typing import Callable, NamedTuple
 
 import numpy as np
 
 from ..io.output import ElevationCSV, SnapshotWriter, TimeSeriesCSV
-from ..physics.timestep import OutputClock
+from ..sph.probes import Gauges, WallElevation, WallSensors
 
 log = logging.getLogger("sph_petsc")
 
 
+class RunContext(NamedTuple):
+    """What a monitor may know of the run it watches."""
+    case: object
+    comm: object
+    out_dir: str
+    phases: object                   # sph_petsc.core.timing.Phases
+    motion: object                   # sph_petsc.physics.motion.TankMotion
+    save_checkpoint: Callable        # () -> path; collective
+    quiet: bool
+
+
+class StepView(NamedTuple):
+    """One step as the monitors see it (after the step; ``dt`` the step's)."""
+    step: int
+    t: float
+    dt: float
+    parts: object                    # the owned particles (sph_petsc.core.particles.Particles)
+    iterations: int                  # the step's CG iterations
+    limit: str                       # what limited dt ("fixed" for a fixed step)
+    due: frozenset                   # the output streams due now
+    t_loop: float                    # the segment's time loop started at (perf_counter)
+    fresh: bool                      # not resumed from a checkpoint
+
+
 class Monitor:
-    def start(self, sim, rs):
+    schedule: dict = {}
+
+    @classmethod
+    def wanted(cls, ctx):
+        return True
+
+    def start(self, view):
         pass
 
-    def step(self, sim, rs, stats):
+    def step(self, view):
+        pass
+
+    def failed(self, view):
+        pass
+
+    def close(self):
         pass
 
     def state(self):
         return {}
 
-    def close(self, sim, rs):
+    def restore(self, state, same_ranks):
         pass
+
+    def summary(self):
+        return {}
 
 
 class Outputs(Monitor):
     """The wall-elevation CSV (and with it a moving tank's pose, ``motion.csv``), the probes
-    CSV and the snapshots, each on its interval of the output clock (:class:`sph_petsc.physics.timestep.OutputClock`; probes at interval 0 every
-    step).  A resumed run cuts the CSVs back to their length at the checkpoint and
-    continues the snapshot series."""
+    CSV and the snapshots, each on its stream of the output clock (probes at interval 0
+    every step).  A resumed run cuts the CSVs back to their length at the checkpoint and
+    continues the snapshot series.  Keeps the wall gauges' maxima for the summary."""
 
-    def __init__(self, sim, st=None):
-        case, comm = sim.case, sim.comm
-        self.case = case
-        self.clock = OutputClock({"snapshot": case.time.output_interval if case.output.snapshots else 0.0,
-                                  "elevation": case.output.elevation_interval,
-                                  "probes": case.probes.interval if sim.gauges else 0.0}, case.time.t_end)
+    def __init__(self, ctx):
+        case = ctx.case
+        self.ctx, self.case = ctx, case
+        self.elevation = WallElevation(case)
+        self.gauges = Gauges(case) if case.probes.gauges or case.probes.pressure else None
+        self.schedule = {"snapshot": case.time.output_interval if case.output.snapshots else 0.0,
+                         "elevation": case.output.elevation_interval,
+                         "probes": case.probes.interval if self.gauges else 0.0}
+        self.motion = ctx.motion if ctx.motion.moves else None
         self.snap_index = 0
-        if st:
-            self.clock.count.update(st["clock"])
-            self.snap_index = st["snap_index"]
-        motion = sim.scheme.motion
-        self.motion = motion if motion.moves else None
-        self.snaps = SnapshotWriter(comm, sim.out_dir, case, resume=(st["snapshots"], st["snap_index"])
-                                    if st else None, lab=self.motion.lab_positions if self.motion else None) \
-            if "snapshot" in self.clock.intervals else None
+        self.max_elev = [-np.inf, -np.inf]   # the wall gauges' maxima (left, right)
+        self.resume = None                   # the checkpoint's state, once restored
+        self.snaps = self.elev = self.pose = self.probes = None
+
+    def restore(self, state, same_ranks):
+        self.resume = state
+        self.snap_index = state["snap_index"]
+        self.max_elev = [float(v) for v in state["max_elev"]]
+
+    def start(self, view):
+        ctx, st = self.ctx, self.resume
+        comm, out = ctx.comm, ctx.out_dir
+        if self.schedule["snapshot"] > 0:
+            self.snaps = SnapshotWriter(comm, out, self.case, resume=(st["snapshots"], st["snap_index"]) if st else None,
+                                        lab=self.motion.lab_positions if self.motion else None)
         offsets = st["csv_bytes"] if st else {}
-        self.elev = ElevationCSV(comm, sim.out_dir, resume_at=offsets.get("elevation"))
-        self.pose = TimeSeriesCSV(comm, os.path.join(sim.out_dir, "motion.csv"), self.motion.columns,
+        self.elev = ElevationCSV(comm, out, resume_at=offsets.get("elevation"))
+        self.pose = TimeSeriesCSV(comm, os.path.join(out, "motion.csv"), self.motion.columns,
                                   resume_at=offsets.get("motion")) if self.motion else None
-        self.probes = TimeSeriesCSV(comm, os.path.join(sim.out_dir, "probes.csv"), sim.gauges.columns,
-                                    resume_at=offsets.get("probes")) if sim.gauges else None
-        self.fresh = st is None
+        self.probes = TimeSeriesCSV(comm, os.path.join(out, "probes.csv"), self.gauges.columns,
+                                    resume_at=offsets.get("probes")) if self.gauges else None
+        if view.fresh:
+            self.write(view, ("elevation", "probes", "snapshot"))
 
-    def start(self, sim, rs):
-        if self.fresh:
-            self.write(sim, rs, ("elevation", "probes", "snapshot"))
-
-    def step(self, sim, rs, stats):
-        names = self.clock.due(rs.t, 1e-9 * rs.dts[-1])
+    def step(self, view):
+        names = list(view.due)
         if self.probes and self.case.probes.interval == 0:   # every step
             names.append("probes")
         if names:
-            self.write(sim, rs, names)
+            self.write(view, names)
 
-    def write(self, sim, rs, names):
-        with sim.phases("output"):
+    def write(self, view, names):
+        comm, parts = self.ctx.comm, view.parts
+        with self.ctx.phases("output"):
             if "elevation" in names:
-                e = sim.elevation.measure(sim.comm, sim.parts)
-                rs.max_elev = [float(v) for v in np.fmax(rs.max_elev, e)]   # a dry gauge (nan) keeps the maximum
-                self.elev.add(rs.t, *e)
+                e = self.elevation.measure(comm, parts)
+                self.max_elev = [float(v) for v in np.fmax(self.max_elev, e)]   # a dry gauge (nan) keeps the maximum
+                self.elev.add(view.t, *e)
                 if self.pose:
-                    self.pose.add(rs.t, *self.motion.pose(rs.t))
+                    self.pose.add(view.t, *self.motion.pose(view.t))
             if self.probes and "probes" in names:
-                self.probes.add(rs.t, *sim.gauges.measure(sim.comm, sim.parts))
+                self.probes.add(view.t, *self.gauges.measure(comm, parts))
             if self.snaps and "snapshot" in names:
-                self.snap_index = self.snapshot(sim, rs)
+                self.snapshot(view)
 
-    def snapshot(self, sim, rs):
-        """A snapshot now (also of a state that failed, for inspection); the next index."""
-        self.snaps.write(self.snap_index, rs.step, rs.t, sim.parts)
-        return self.snap_index + 1
+    def snapshot(self, view):
+        """A snapshot now (also of a state that failed, for inspection)."""
+        self.snaps.write(self.snap_index, view.step, view.t, view.parts)
+        self.snap_index += 1
+
+    def failed(self, view):
+        if self.snaps:   # the state that failed, for inspection (collective: all ranks are here)
+            self.snapshot(view)
 
     def state(self):
         # the CSVs' lengths after a flush: a resume cuts them back to these
-        return {"clock": dict(self.clock.count), "snap_index": self.snap_index,
+        return {"snap_index": self.snap_index, "max_elev": [float(v) for v in self.max_elev],
                 "snapshots": self.snaps.files if self.snaps else [],
                 "csv_bytes": {"elevation": self.elev.tell(), "probes": self.probes.tell() if self.probes else 0,
                               "motion": self.pose.tell() if self.pose else 0}}
 
-    def close(self, sim, rs):
-        self.elev.close()
-        if self.probes:
-            self.probes.close()
-        if self.pose:
-            self.pose.close()
+    def summary(self):
+        # nan: the gauge was dry at every sample
+        return {f"max_wall_elevation_{side}": float(v) if np.isfinite(v) else float("nan")
+                for side, v in zip(("left", "right"), self.max_elev)}
+
+    def close(self):
+        for f in (self.elev, self.probes, self.pose):
+            if f:
+                f.close()
 
 
 class Sensors(Monitor):
     """The wall pressure sensors (:class:`sph_petsc.sph.probes.WallSensors`) after every step,
     in ``sensors.csv`` (time, p_<name>...); the body force is that of the step's end."""
 
-    def __init__(self, sim, st=None):
-        self.csv = TimeSeriesCSV(sim.comm, os.path.join(sim.out_dir, "sensors.csv"), sim.sensors.names,
-                                 resume_at=(st or {}).get("sensors_csv_bytes"))
-        self.fresh = st is None
+    @classmethod
+    def wanted(cls, ctx):
+        return bool(ctx.case.probes.wall_sensors)
 
-    def start(self, sim, rs):
-        if self.fresh:
-            self.write(sim, rs)
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self.sensors = WallSensors(ctx.case)
+        self.resume_at = None
+        self.csv = None
 
-    def step(self, sim, rs, stats):
-        self.write(sim, rs)
+    def restore(self, state, same_ranks):
+        self.resume_at = state.get("sensors_csv_bytes")
 
-    def write(self, sim, rs):
-        with sim.phases("output"):
-            n = sim.parts.n_owned
-            force = sim.scheme.body_force(rs.t, sim.parts.x[:n], sim.parts.u[:n])
-            self.csv.add(rs.t, *sim.sensors.measure(sim.comm, sim.parts, force))
+    def start(self, view):
+        self.csv = TimeSeriesCSV(self.ctx.comm, os.path.join(self.ctx.out_dir, "sensors.csv"), self.sensors.names,
+                                 resume_at=self.resume_at)
+        if view.fresh:
+            self.write(view)
+
+    def step(self, view):
+        self.write(view)
+
+    def write(self, view):
+        with self.ctx.phases("output"):
+            parts = view.parts
+            n = parts.n_owned
+            force = self.ctx.motion.force(view.t, parts.x[:n], parts.u[:n])
+            self.csv.add(view.t, *self.sensors.measure(self.ctx.comm, parts, force))
 
     def state(self):
         return {"sensors_csv_bytes": self.csv.tell()}
 
-    def close(self, sim, rs):
-        self.csv.close()
+    def close(self):
+        if self.csv:
+            self.csv.close()
 
 
 class Checkpoints(Monitor):
     """A checkpoint every ``output.checkpoint_interval`` of simulated time (0: none on the
-    way), and one at the end of the segment (:meth:`Simulation.save_checkpoint`)."""
+    way; the segment's last one is the time loop's, :meth:`Simulation.save_checkpoint`)."""
 
-    def __init__(self, sim, st=None, t=0.0):
-        self.interval = dt = sim.case.output.checkpoint_interval
-        if st is None:
-            self.next = dt
-        elif dt == st["case"]["output"]["checkpoint_interval"]:
-            self.next = st["next_checkpoint"]
-        else:   # the resumed case changed the interval: the next multiple of the new one
-            self.next = (math.floor(t / dt + 1e-9) + 1) * dt if dt > 0 else 0.0
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self.interval = dt = ctx.case.output.checkpoint_interval
+        self.next = dt
+        self.realign = False
 
-    def step(self, sim, rs, stats):
-        if self.interval > 0 and rs.t >= self.next - 1e-9 * rs.dts[-1]:
-            self.next = (math.floor(rs.t / self.interval + 1e-9) + 1) * self.interval
-            sim.save_checkpoint(rs)
+    def restore(self, state, same_ranks):
+        # the resumed case changed the interval: the next multiple of the new one (at start)
+        self.realign = self.interval != state["case"]["output"]["checkpoint_interval"]
+        self.next = state["next_checkpoint"]
+
+    def start(self, view):
+        if self.realign:
+            dt = self.interval
+            self.next = (math.floor(view.t / dt + 1e-9) + 1) * dt if dt > 0 else 0.0
+
+    def step(self, view):
+        if self.interval > 0 and view.t >= self.next - 1e-9 * view.dt:
+            self.next = (math.floor(view.t / self.interval + 1e-9) + 1) * self.interval
+            self.ctx.save_checkpoint()
 
     def state(self):
         return {"next_checkpoint": self.next}
@@ -172,21 +252,28 @@ class Checkpoints(Monitor):
 class Progress(Monitor):
     """A progress line every ``output.progress_interval`` seconds of wall time."""
 
-    def __init__(self, sim):
-        self.every = sim.case.output.progress_interval
-        self.t_end = sim.case.time.t_end
+    @classmethod
+    def wanted(cls, ctx):
+        return not ctx.quiet
 
-    def start(self, sim, rs):
-        self.first_step, self.first_t = rs.step, rs.t
-        self.t0 = rs.t_loop
+    def __init__(self, ctx):
+        self.every = ctx.case.output.progress_interval
+        self.t_end = ctx.case.time.t_end
+
+    def start(self, view):
+        self.first_step, self.first_t = view.step, view.t
+        self.t0 = view.t_loop
         self.next = self.t0 + self.every
 
-    def step(self, sim, rs, stats):
+    def step(self, view):
         now = time.perf_counter()
         if now < self.next:
             return
-        rate = (now - self.t0) / (rs.t - self.first_t)
+        rate = (now - self.t0) / (view.t - self.first_t)
         log.info("t = %7.3f s  step %6d  dt %.3g s (%s)  PPE its %3d  %.2f ms/step  ETA %5.0f s",
-                 rs.t, rs.step, rs.dts[-1], rs.limit, stats.iterations,
-                 1e3 * (now - self.t0) / (rs.step - self.first_step), rate * (self.t_end - rs.t))
+                 view.t, view.step, view.dt, view.limit, view.iterations,
+                 1e3 * (now - self.t0) / (view.step - self.first_step), rate * (self.t_end - view.t))
         self.next = now + self.every
+
+
+MONITORS = (Outputs, Sensors, Checkpoints, Progress)   # in the order they run after a step

@@ -19,15 +19,15 @@ from ..io.checkpoint import Checkpoint
 from ..parallel.decomposition import MigrationError, SlabDecomposition
 from ..sph.kernels import SUPPORT
 from ..core.particles import FLUID
-from .monitors import Checkpoints, Outputs, Progress, Sensors
+from .monitors import MONITORS, RunContext, StepView
 from ..io.output import OutputError, check_writes, reset_writes, write_summary
 from ..core.particles import Particles
 from ..parallel.ppe import PPESolver, SolverError
-from ..sph.probes import Gauges, WallElevation, WallSensors
 from ..physics.scheme import SMACScheme
 from ..core.runstate import RunState
-from ..physics.timestep import stable_dt
-from ..core.timing import PHASES, Phases
+from ..core.state import per_rank
+from ..physics.timestep import TimeStepper
+from ..core.timing import Phases
 
 log = logging.getLogger("sph_petsc")
 
@@ -114,7 +114,7 @@ class Simulation:
         # skin of one spacing: a particle at 1 m/s crosses it in 10 steps of 1 ms (decomposition)
         self.decomp = SlabDecomposition(comm, case.dim, SUPPORT * case.particles.h, x_lo, x_hi, skin=dx,
                                         weight=particle_work)
-        self.phases = Phases()
+        self.phases = Phases(comm)
         if self.resume is None:
             a, b = self.decomp.slab
             parts = self.decomp.maybe_rebalance(initial_particles(case, a, b), dx / 4, force=True)
@@ -127,11 +127,17 @@ class Simulation:
         s = case.solver   # the solver's defaults depend on the dimension and the size (ppe.boomeramg_defaults)
         self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.reuse(case.dim), case.dim, n_all)
         self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
+        self.stepper = TimeStepper(case, self.scheme.motion, comm)
+        ctx = RunContext(case, comm, out_dir, self.phases, self.scheme.motion, lambda: self.save_checkpoint(self.rs),
+                         quiet)
+        self.monitors = [m(ctx) for m in MONITORS if m.wanted(ctx)]
+        for m in self.monitors:   # the output streams the steps land on
+            self.stepper.schedule(m.schedule)
+        # what carries state across a checkpoint (sph_petsc.core.state), in the order it is restored
+        self.components = [self.decomp, _GuardCounts(self.scheme, comm), self.phases, self.ppe, self.stepper,
+                           *self.monitors]
         self.parts = parts if self.resume is None else self._restore(self.resume)
         self.max_rank_owned = comm.allreduce(self.parts.n_owned, op=MPI.MAX)   # no rank holds the whole case
-        self.elevation = WallElevation(case)
-        self.gauges = Gauges(case) if case.probes.gauges or case.probes.pressure else None
-        self.sensors = WallSensors(case) if case.probes.wall_sensors else None
         # the tank's inner box; open at the top, where 10 tank heights count as leaving it
         size = np.array(case.tank.size, dtype=float)
         self.box_lo = np.zeros(case.dim)
@@ -139,32 +145,18 @@ class Simulation:
         self.box_hi[-1] = 10 * size[-1]
         self.speed_limit = 20.0 * math.sqrt(max(case.fluid.gravity, 1e-12) * size[-1])
 
-    def _per_rank(self, values):
-        """This rank's entry of a per-rank list of counters saved on the same rank count;
-        on another count rank 0 takes the sums and the others start from zero."""
-        if len(values) == self.size:
-            return dict(values[self.rank])
-        return {k: sum(v[k] for v in values) if self.rank == 0 else 0 for k in values[0]}
-
     def _restore(self, ck):
-        """This rank's particles and every counter from a checkpoint (checkpoint.py)."""
-        st = ck.state
+        """This rank's particles and every component's state from a checkpoint (checkpoint.py)."""
         same = ck.ranks == self.size
-        if same:   # the same rows in the same order, and the same slabs: bit for bit
+        if same:   # the same rows in the same order, and (restored below) the same slabs: bit for bit
             parts = Particles(*ck.particles(self.rank))
-            self.decomp.set_bounds(st["bounds"])
         else:      # another rank count: redistribute, and balance from scratch
             fields = ck.particles(None)
             mine = np.nonzero(self.decomp.owner(fields[0][:, 0]) == self.rank)[0]
             parts = self.decomp.maybe_rebalance(Particles(*(f[mine] for f in fields)),
                                                 self.case.particles.spacing / 4, force=True)
-        self.decomp.n_rebalance += st["rebalances"]
-        self.decomp.n_migrations += st["migrations"]
-        self.scheme.guard_counts = self._per_rank(st["guard_counts"])
-        phases = st["phase_seconds"]
-        self.phases.seconds = dict(phases[self.rank]) if same else \
-            {k: max(v[k] for v in phases) for k in phases[0]}
-        self.ppe.restore(st["ppe"], same)
+        for c in self.components:
+            c.restore(ck.state, same)
         return parts
 
     def _check(self, local_speed):
@@ -207,28 +199,13 @@ class Simulation:
             self.parts = self.parts.select(np.nonzero(~over)[0])
         return int(over.sum())
 
-    def body_force_magnitude(self, t):
-        """The largest |f| over the fluid at t (collective): the body-force step limit's."""
-        motion = self.scheme.motion
-        if not motion.rotates:
-            return float(np.linalg.norm(motion.uniform_force(t)))
-        n = self.parts.n_owned
-        fluid = self.parts.kind[:n] == FLUID
-        f = motion.force(t, self.parts.x[:n][fluid], self.parts.u[:n][fluid])
-        return self.comm.allreduce(float(np.sqrt((f ** 2).sum(axis=1).max())) if len(f) else 0.0, op=MPI.MAX)
-
     def save_checkpoint(self, rs):
         """Write a checkpoint of the state at the end of step ``rs.step`` (collective)."""
         with self.phases("output"):
-            comm = self.comm
-            state = {"case": self.case.to_dict(), "petsc_args": self.petsc_args, **rs.saved(),
-                     "bounds": self.decomp.bounds.tolist(),
-                     "rebalances": self.decomp.n_rebalance, "migrations": self.decomp.n_migrations,
-                     "guard_counts": comm.allgather(dict(self.scheme.guard_counts)),
-                     "phase_seconds": comm.allgather(dict(self.phases.seconds)), "ppe": self.ppe.state()}
-            for m in self.monitors:
-                state.update(m.state())
-            path = checkpoint.write(comm, self.out_dir, rs.step, rs.t, self.parts,
+            state = {"case": self.case.to_dict(), "petsc_args": self.petsc_args, **rs.saved()}
+            for c in self.components:
+                state.update(c.state())
+            path = checkpoint.write(self.comm, self.out_dir, rs.step, rs.t, self.parts,
                                     {"iterations": rs.iterations, "dt": rs.dts}, state)
             # the preconditioner is not in the file: rebuild it at the next step, as a resumed run will
             self.ppe.rebuild_next()
@@ -243,15 +220,18 @@ class Simulation:
         summary = self._start(rs)
         error, signum = None, 0
         try:
+            view = self._view(rs, frozenset(), 0)
             for m in self.monitors:
-                m.start(self, rs)
+                m.start(view)
             while rs.t < t_end * (1 - 1e-12):
-                dt, t_next = self._next_step(rs)
+                dt, t_next, limit = self.stepper.next(rs.step, rs.t, rs.speed, self.parts)
+                rs.limit = limit or rs.limit
                 self.parts, stats = self.scheme.step(self.parts, rs.t, dt)
                 rs.advance(dt, t_next, stats.iterations)
                 signum = self._after_step(rs, stats)
+                view = self._view(rs, self.stepper.due(rs.t, dt), stats.iterations)
                 for m in self.monitors:
-                    m.step(self, rs, stats)
+                    m.step(view)
                 check_writes(self.comm)   # a full disk stops every rank here, together
                 if signum and self._stop_here(rs, signum):
                     break
@@ -266,8 +246,13 @@ class Simulation:
             # Any other exception propagates at once and the CLI aborts all ranks.
             error = exc
         for m in self.monitors:
-            m.close(self, rs)
+            m.close()
         return self._finish(rs, summary, error, signum)
+
+    def _view(self, rs, due, iterations):
+        """The step as the monitors see it (sph_petsc.run.monitors.StepView)."""
+        return StepView(rs.step, rs.t, rs.dts[-1] if rs.dts else 0.0, self.parts, iterations, rs.limit, due,
+                        rs.t_loop, self.resume is None)
 
     # a signal's checkpoint waits at most this many times pc_reuse steps (see _stop_here)
     SIGNAL_WAIT_FACTOR = 4
@@ -308,12 +293,8 @@ class Simulation:
         return False
 
     def _start(self, rs):
-        """The monitors, the summary's head and the start line; the Numba warm-up."""
+        """The summary's head and the start line; the Numba warm-up."""
         case, comm, ck = self.case, self.comm, self.resume
-        st = ck.state if ck else None
-        self.outputs = Outputs(self, st)
-        self.monitors = [self.outputs] + ([Sensors(self, st)] if self.sensors else []) + \
-            [Checkpoints(self, st, rs.t)] + ([] if self.quiet else [Progress(self)])
         from .. import version
 
         tc = case.time
@@ -337,21 +318,10 @@ class Simulation:
                                f"({100 * (b - a) / a:+.1f} %)" for k, (a, b) in mismatch.items()))
         self.scheme.warmup(self.parts)
         rs.t_loop = time.perf_counter()
-        if st is None:
+        if ck is None:
             rs.speed = comm.allreduce(float(np.sqrt((self.parts.u ** 2).sum(axis=1).max()))
                                       if self.parts.n_owned else 0.0, op=MPI.MAX)
         return summary
-
-    def _next_step(self, rs):
-        """(dt, the time after it): the case's dt, or the stable one fitted to the output
-        clock (timestep.stable_dt, OutputClock.fit)."""
-        case, tc = self.case, self.case.time
-        if not tc.adaptive:
-            return tc.dt, (rs.step + 1) * tc.dt
-        nu = case.fluid.viscosity if case.physics.viscosity else 0.0
-        dt_limit, rs.limit = stable_dt(tc.cfl, case.particles.h, rs.speed, self.body_force_magnitude(rs.t), nu)
-        dt, lands, t_next = self.outputs.clock.fit(rs.t, dt_limit)
-        return dt, (t_next if lands else rs.t + dt)
 
     def _after_step(self, rs, stats):
         """The step's checks (one collective, :meth:`_check`): a blow-up raises
@@ -361,8 +331,9 @@ class Simulation:
         rs.speed = speed
         step, t, dt = rs.step, rs.t, rs.dts[-1]
         if not math.isfinite(speed) or escaped:
-            if self.outputs.snaps:   # the state that failed, for inspection (collective: all ranks are here)
-                self.outputs.snapshot(self, rs)
+            view = self._view(rs, frozenset(), stats.iterations)
+            for m in self.monitors:   # e.g. a snapshot of the state that failed (collective: all ranks are here)
+                m.failed(view)
             raise BlowUpError(f"{'a fluid particle left the tank' if escaped else 'non-finite velocity'} "
                               f"at step {step} (t = {t:.4f} s, max speed {speed:.3g} m/s)")
         if speed > self.speed_limit:
@@ -379,7 +350,6 @@ class Simulation:
     def _finish(self, rs, summary, error, signum):
         """The summary of the run so far (written collectively), the closing line."""
         comm = self.comm
-        phases = {k: comm.allreduce(v, op=MPI.MAX) for k, v in self.phases.seconds.items()}
         peak = comm.allreduce(peak_resident_bytes(), op=MPI.SUM)
         base = comm.allreduce(self.rss_start, op=MPI.SUM)
         n_all = max(rs.n_fluid + rs.n_wall, 1)
@@ -390,13 +360,8 @@ class Simulation:
             # every fluid particle is accounted for: n_fluid = n_fluid_final + n_spilled
             "n_fluid_final": comm.allreduce(int((own == FLUID).sum()), op=MPI.SUM),
             "n_wall_final": comm.allreduce(int((own != FLUID).sum()), op=MPI.SUM),
-            **{k: comm.allreduce(v, op=MPI.SUM) for k, v in self.scheme.guard_counts.items()},
-            "rebalances": self.decomp.n_rebalance,
             # the largest share of the particles one rank owned, at the start and at the end
             "max_rank_share": max(self.max_rank_owned, comm.allreduce(self.parts.n_owned, op=MPI.MAX)) / n_all,
-            "migrations": self.decomp.n_migrations,
-            **self.ppe.summary(),
-            "phase_seconds": {k: phases[k] for k in PHASES},
             # summed over ranks; "per particle" counts the growth above the start-up footprint
             "peak_memory_bytes": peak, "startup_memory_bytes": base,
             "peak_memory_bytes_per_particle": (peak - base) / n_all,
@@ -404,6 +369,8 @@ class Simulation:
             "checkpoint": checkpoint.latest(self.out_dir),
             "config": self.case.to_dict(),
         })
+        for c in self.components:   # (collective: some reduce over the ranks)
+            summary.update(c.summary())
         if signum:
             summary["signal"] = signal.Signals(signum).name
             # the step after which the signal was seen (the checkpoint may be a few steps later)
@@ -424,3 +391,20 @@ class Simulation:
                      summary["max_wall_elevation_left"], summary["max_wall_elevation_right"])
         self.ppe.destroy()
         return summary
+
+
+class _GuardCounts:
+    """The scheme's guard counts under the state interface (sph_petsc.core.state): per rank
+    in a checkpoint, summed over the ranks in the summary."""
+
+    def __init__(self, scheme, comm):
+        self.scheme, self.comm = scheme, comm
+
+    def state(self):
+        return {"guard_counts": self.comm.allgather(dict(self.scheme.guard_counts))}
+
+    def restore(self, state, same_ranks):
+        self.scheme.guard_counts = per_rank(state["guard_counts"], self.comm.Get_rank(), same_ranks)
+
+    def summary(self):
+        return {k: self.comm.allreduce(v, op=MPI.SUM) for k, v in self.scheme.guard_counts.items()}
