@@ -112,3 +112,25 @@ def test_the_layers_are_not_empty_words():
 def test_only_the_named_modules_touch_petsc():
     users = {m for m, (_, outer) in graph().items() if "petsc4py" in outer}
     assert users and users <= PETSC, users
+
+
+def test_the_warm_up_stand_ins_implement_the_declared_interfaces():
+    """The scheme steps through parallel.protocols' Halo and PressureSolver: the real
+    classes and the warm-up's stand-ins have each declared method, with its parameters."""
+    import inspect
+
+    from sph_petsc.parallel import protocols
+    from sph_petsc.parallel.decomposition import SlabDecomposition
+    from sph_petsc.parallel.ppe import PPESolver
+    from sph_petsc.physics import scheme
+
+    for proto, classes in ((protocols.Halo, (SlabDecomposition, scheme._NoHalo)),
+                           (protocols.PressureSolver, (PPESolver, scheme._NoSolve))):
+        methods = [m for m, v in vars(proto).items() if inspect.isfunction(v) and not m.startswith("_")]
+        assert methods
+        for cls in classes:
+            for m in methods:
+                want = list(inspect.signature(getattr(proto, m)).parameters)[1:]
+                have = list(inspect.signature(getattr(cls, m)).parameters)[1:]
+                assert len(have) == len(want) or any(p.startswith("*") for p in map(str, inspect.signature(
+                    getattr(cls, m)).parameters.values())), (cls.__name__, m, have, want)

@@ -66,6 +66,14 @@ def test_halo_is_complete_and_updates(comm):
     field[parts.n_owned:] = -1.0
     dec.update_ghosts(field)
     assert np.array_equal(field[parts.n_owned:], ghosts * 2.0)
+    # an int64 field rides in the same message as its bits: exact beyond 2**53, where a
+    # float64 would round (the PPE's row numbers travel this way with u*)
+    big = parts.pid.astype(np.int64) + 2 ** 60 + 1
+    big[parts.n_owned:] = -1
+    vec = np.zeros((parts.n_total, 2))
+    dec.update_ghosts(vec, big)
+    assert big.dtype == np.int64
+    assert np.array_equal(big[parts.n_owned:], ghosts.astype(np.int64) + 2 ** 60 + 1)
 
 
 def test_halo_is_complete_with_a_skin(comm):

@@ -181,12 +181,13 @@ class SlabDecomposition:
 
         Each field is an array over local particles (owned, then ghosts; first axis); the
         owned part is sent, the ghost part is overwritten in place.  All fields travel in
-        one message per partner.
+        one message per partner, as float64 words: an int64 field (the PPE's row numbers)
+        rides as its bits, exactly.
         """
         if self._halo is None:
             return
         send_all, send_n, recv_n = self._halo
-        cols = [f.reshape(len(f), -1) for f in fields]
+        cols = [(f.view(np.float64) if f.dtype == np.int64 else f).reshape(len(f), -1) for f in fields]
         ncols = sum(c.shape[1] for c in cols)
         send = np.empty((len(send_all), ncols))
         off = 0

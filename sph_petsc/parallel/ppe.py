@@ -27,6 +27,7 @@ from numba import njit
 from petsc4py import PETSc
 
 from ..core.csr import sort_segment
+from .numbering import exscan
 
 
 class SolverError(RuntimeError):
@@ -338,7 +339,7 @@ class PPESolver:
         column numbers (split into PETSc's blocks by :func:`split_csr`); see
         :meth:`assemble_blocks`."""
         n = len(indptr) - 1
-        first = self.comm.exscan(n) or 0
+        first = exscan(self.comm, n)
         di, dj, da, oi, oj, oa = split_csr(indptr, cols, vals, first, first + n)
         return self.assemble_blocks((di, dj, da), (oi, oj, oa))
 

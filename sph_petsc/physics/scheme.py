@@ -77,6 +77,8 @@ from ..sph import boundary, fused, operators as op
 from .geometry import gate_ids
 from .motion import TankMotion
 from ..sph.neighbors import NeighbourSearch, cell_order
+from ..parallel.numbering import ppe_numbering
+from ..parallel.protocols import Halo, PressureSolver
 
 
 
@@ -149,13 +151,6 @@ class StepStats:
     max_speed: float
 
 
-def _exscan(comm, n):
-    """The sum of ``n`` over the lower ranks (0 on rank 0), with buffers (no pickling)."""
-    out = np.zeros(1, dtype=np.int64)
-    comm.Exscan(np.array([n], dtype=np.int64), out)
-    return int(out[0]) if comm.Get_rank() > 0 else 0
-
-
 def _sleeping_barrier(comm, poll=0.01):
     """A barrier that waits in ``time.sleep`` (MPI's own busy-polls a core)."""
     req = comm.Ibarrier()
@@ -164,7 +159,10 @@ def _sleeping_barrier(comm, poll=0.01):
 
 
 class SMACScheme:
-    def __init__(self, case, decomposition, ppe, phases):
+    """The SMAC step's stages (module docstring) on a halo and a PPE solver
+    (:mod:`sph_petsc.parallel.protocols`)."""
+
+    def __init__(self, case, decomposition: Halo, ppe: PressureSolver, phases):
         self.case = case
         self.decomp = decomposition
         self.ppe = ppe
@@ -255,35 +253,18 @@ class SMACScheme:
                                  self.nu, self.rho, self.body_force(t, nb.x, parts.u), dt,
                                  not self.projection.pressure_in_predictor)
 
-    def _numbering(self, code):
-        """Global PPE numbers of the owned rows: (unknown, own_num, first, count), the
-        unknown rows, each owned particle's row number (-1: none), and this rank's range
-        of rows [first, first + count)."""
-        n = len(code)
-        unknown = code == boundary.UNKNOWN
-        if self.full_layout:   # one PPE row per owned particle (identity rows for prescribed ones)
-            count = n
-            offset = _exscan(self.comm, n)
-            own_num = offset + np.arange(n, dtype=np.int64)
-        else:                  # unknowns only
-            count = int(unknown.sum())
-            offset = _exscan(self.comm, count)
-            own_num = np.full(n, -1, dtype=np.int64)
-            own_num[unknown] = offset + np.arange(count)
-        return unknown, own_num, offset, count
-
     def ppe_system(self, parts, nb, code, u_star, grad_p, t, dt):
         """The PPE rows (fused.ppe_system) and what the solve needs to map its solution
         back: (PPERows, (diag block, off-diagonal block, rhs))."""
         n, rho, phys = nb.n, self.rho, self.case.physics
-        unknown, own_num, first, count = self._numbering(code)
-        row = np.empty(parts.n_total, dtype=np.float64)
+        unknown = code == boundary.UNKNOWN
+        own_num, first, count = ppe_numbering(self.comm, unknown, self.full_layout)
+        row = np.empty(parts.n_total, dtype=np.int64)   # the row code, or the row number of an unknown
         row[:n] = code
         row[:n][unknown] = own_num[unknown]
         with self.phases("halo"):
             self.decomp.update_ghosts(u_star, row)
         with self.phases("operators"):
-            row = row.astype(np.int64)
             p_ref = self.projection.wall_reference(parts.p)
             dirichlet = -p_ref
             tau = phys.density_relaxation_time
@@ -467,7 +448,8 @@ class SMACScheme:
 
 
 class _NoSolve:
-    """The PPE solver of the warm-up: a zero solution, and a new preconditioner every step."""
+    """The PPE solver of the warm-up (a :class:`~sph_petsc.parallel.protocols.PressureSolver`):
+    a zero solution, and a new preconditioner every step."""
 
     def assemble_blocks(self, *a):
         pass
@@ -483,7 +465,8 @@ class _NoSolve:
 
 
 class _NoHalo:
-    """The decomposition of the warm-up: the rank's own communicator, no ghosts, no moves."""
+    """The decomposition of the warm-up (a :class:`~sph_petsc.parallel.protocols.Halo`): the
+    rank's own communicator, no ghosts, no moves."""
 
     n_migrations = n_rebalance = 0
 
@@ -495,7 +478,7 @@ class _NoHalo:
     def migrate(self, p):
         return p
 
-    def maybe_rebalance(self, p, tol):
+    def maybe_rebalance(self, p, tol, force=False):
         return p
 
     def exchange_halo(self, p):
