@@ -239,11 +239,11 @@ def test_case_file_page_is_generated_from_the_dataclasses():
 
 
 def _ranged_fields(cls=None, prefix=""):
-    """(dotted key, Range) of every field of the case that declares one."""
+    """(dotted key, Range, whether an integer) of every field of the case that declares one."""
     import dataclasses
     import typing
 
-    from sph_petsc.config.case import case as config
+    from sph_petsc.config import case as config
 
     cls = cls or config.Case
     hints = typing.get_type_hints(cls)
@@ -252,32 +252,40 @@ def _ranged_fields(cls=None, prefix=""):
         if dataclasses.is_dataclass(hints[f.name]):
             out += _ranged_fields(hints[f.name], prefix + f.name + ".")
         elif "range" in f.metadata:
-            out.append((prefix + f.name, f.metadata["range"]))
+            integer = hints[f.name] is int or int in typing.get_args(hints[f.name])
+            out.append((prefix + f.name, f.metadata["range"], integer))
     return out
+
+
+# what a value at the end of a range needs besides (slosh.yaml has a fixed dt of 1 ms)
+ALONG = {"time.t_end": ["time.dt=auto"]}
 
 
 def test_every_declared_range_is_enforced_at_both_ends():
     """For each key with a config.Range: values just outside it are refused with the key
-    named, values at a closed end and just inside are accepted."""
+    named, values at a closed end and just inside (and the one value allowed besides) are
+    accepted."""
     from sph_petsc.config.case import ConfigError, load_case
 
     fields = _ranged_fields()
     assert len(fields) >= 20
     base = os.path.join(CASES, "slosh.yaml")
-    for key, r in fields:
-        step = 1e-6 if isinstance(r.lo, float) or r.hi is not None else 1
-        bad = [r.lo - step if not r.lo_open else r.lo]
-        good = [r.lo + step if r.lo_open else r.lo]
+    for key, r, integer in fields:
+        step = 1 if integer else 1e-6
+        below = r.lo / 2 if r.also is not None and r.lo > 0 else r.lo - step   # (0 would be the value besides)
+        bad = [below if not r.lo_open else r.lo]
+        good = [r.lo + step if r.lo_open else r.lo] + ([r.also] if r.also is not None else [])
         if r.hi is not None:
             bad.append(r.hi + step if not r.hi_open else r.hi)
             good.append(r.hi - step if r.hi_open else r.hi)
-        integer = key == "solver.max_it"
+        if key == "dim":   # dim 3 needs a 3D tank: the end 3 is taken by the 3D cases
+            good = [2]
         for v in bad:
             with pytest.raises(ConfigError) as exc:
                 load_case(base, [f"{key}={int(v) if integer else v}"])
             assert exc.value.args and key in str(exc.value), (key, v, str(exc.value))
         for v in good:
-            load_case(base, [f"{key}={int(v) if integer else v}"])
+            load_case(base, [f"{key}={int(v) if integer else v}"] + ALONG.get(key, []))
 
 
 def test_a_fixed_step_longer_than_the_run_is_refused():

@@ -37,8 +37,8 @@ def test_mutated_motion_records_reach_the_record_check(tmp_path):
     for _ in range(60):
         label, record = mutate_record(rng)
         (tmp_path / RECORD).write_bytes(record)
-        try:
-            load_case(str(_copy(MOTION_CASE, tmp_path)))
+        try:   # the record is read and checked in preflight (physics.motion.motion_record)
+            preflight.check_motion(load_case(str(_copy(MOTION_CASE, tmp_path))), force=True)
         except ConfigError as e:
             assert e.key == "motion.file" and "\n" not in str(e), (label, str(e))
             refused += 1

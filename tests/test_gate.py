@@ -1,5 +1,5 @@
 """The dam-break gate (``gate``): a wall block against the water column, lifted as
-s(t) = a t^2 / 2 up to the speed V, then at V (``config.Gate.lift``).
+s(t) = a t^2 / 2 up to the speed V, then at V (``physics.gate.LiftingGate.lift``).
 
 Checked: the lift law; the block (at the column's face, its own id range, no overlap with
 the water); in a run, the gate's particles follow s(t) exactly, and no water passes the
@@ -14,7 +14,8 @@ import pytest
 
 from conftest import CASES, run_cli
 from sph_petsc.post.analysis import front_record, snapshots
-from sph_petsc.config.case import Gate, load_case
+from sph_petsc.config.case import load_case
+from sph_petsc.physics.gate import LiftingGate
 from sph_petsc.physics.geometry import counts, fill_extent, gate_block, gate_ids, generate
 from sph_petsc.core.particles import FLUID, WALL
 
@@ -22,9 +23,9 @@ DAM = os.path.join(CASES, "dam_break_2d.yaml")
 
 
 def test_lift_law():
-    g = Gate(speed=1.5)
+    g = LiftingGate(load_case(DAM, ["gate.speed=1.5"]))
     assert g.lift(0.0) == 0.0 and g.lift(0.1) == pytest.approx(0.15)
-    ga = Gate(speed=1.5, acceleration=30.0)   # full speed at t = 0.05 s
+    ga = LiftingGate(load_case(DAM, ["gate.speed=1.5", "gate.acceleration=30.0"]))   # full speed at t = 0.05 s
     assert ga.lift(0.02) == pytest.approx(0.5 * 30 * 0.02 ** 2)
     t1 = 0.05
     assert ga.lift(t1) == pytest.approx(0.5 * 30 * t1 ** 2)

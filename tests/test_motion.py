@@ -15,6 +15,7 @@ import pytest
 
 from conftest import CASES
 from sph_petsc.config.case import ConfigError, load_case
+from sph_petsc.run import preflight
 from sph_petsc.physics.motion import TankMotion
 
 SLOSH = os.path.join(CASES, "slosh.yaml")
@@ -141,8 +142,9 @@ BAD_RECORDS = [
 def test_bad_motion_files_are_one_line_errors(tmp_path, text, message):
     path = tmp_path / "rec.csv"
     path.write_text(text)
-    with pytest.raises(ConfigError) as e:
-        load_case(SLOSH, ["motion.type=file", f"motion.file={path}", "motion.amplitude=0"])
+    case = load_case(SLOSH, ["motion.type=file", f"motion.file={path}", "motion.amplitude=0"])
+    with pytest.raises(ConfigError) as e:   # read where the motion is made: in preflight, --force or not
+        preflight.check_motion(case, force=True)
     assert e.value.key == "motion.file" and message in str(e.value) and "\n" not in str(e.value)
 
 
@@ -159,8 +161,8 @@ def test_bad_motion_files_are_one_line_errors(tmp_path, text, message):
 ])
 def test_bad_motion_sections(sets, key):
     """(and a ramp that is neither 0 nor 1e-6 to 1e6 s: its t_r^2 would vanish or overflow)"""
-    with pytest.raises(ConfigError) as e:
-        load_case(SLOSH, sets)
+    with pytest.raises(ConfigError) as e:   # the case's own checks, or the motion file's in preflight
+        preflight.check_motion(load_case(SLOSH, sets), force=True)
     assert e.value.key == key, str(e.value)
 
 

@@ -15,6 +15,7 @@ from conftest import CASES, ROOT, cli_command, run_cli
 from sph_petsc.io import checkpoint
 from sph_petsc.run.runner import kill_group
 from sph_petsc.config.case import ConfigError, load_case
+from sph_petsc.physics.solver_defaults import reuse_steps
 from sph_petsc.run.simulation import Simulation
 from sph_petsc.tools.compare_runs import compare_arrays, compare_csv, final_state
 
@@ -29,7 +30,7 @@ def test_resume_repeats_the_uninterrupted_run_bit_for_bit(shared_tmp, comm):
     """Resumed from a checkpoint half-way on the same rank count, a run ends in exactly the
     state of the run that went straight through, with the same CSV rows and snapshots."""
     case = load_case(DAM, QUICK)
-    assert case.solver.reuse(case.dim) > 0 and case.solver.initial_guess == "previous"
+    assert reuse_steps(case.solver.pc_reuse, case.dim) > 0 and case.solver.initial_guess == "previous"
     a, b = os.path.join(shared_tmp, "straight"), os.path.join(shared_tmp, "resumed")
     sa = Simulation(case, comm, a, quiet=True).run()
     assert sa["status"] == "ok" and sa["ppe_setups"] < sa["steps"]   # reuse was in force
@@ -129,7 +130,7 @@ def test_a_signal_stops_at_once_without_reuse_or_on_a_second_signal(shared_tmp, 
     """In 3D (pc_reuse auto: 0) the signal's step is the checkpoint's; in 2D a second signal
     cuts the wait short, and the summary says that checkpoint is off the schedule."""
     case = load_case(os.path.join(CASES, "hydrostatic_3d.yaml"), ["time.t_end=0.02", "output.snapshots=false"])
-    assert case.solver.reuse(case.dim) == 0
+    assert reuse_steps(case.solver.pc_reuse, case.dim) == 0
     s = _signalled(case, comm, os.path.join(shared_tmp, "3d"), _SignalAt(3))
     assert s["status"] == "interrupted" and s["steps"] == s["signal_step"] == 3 and s["signal_checkpoint_exact"]
     case = load_case(os.path.join(CASES, "slosh.yaml"), ["time.t_end=0.3", "output.snapshots=false",
@@ -146,7 +147,7 @@ def test_a_signal_off_the_reuse_schedule_resumes_bit_for_bit_on_the_defaults(sha
     resumed run ends bit-identical to the straight one."""
     sets = ["time.t_end=0.3", "output.checkpoint_interval=0.1", "output.snapshots=false"]
     case = load_case(os.path.join(CASES, "slosh.yaml"), sets)
-    assert case.solver.pc_reuse == "auto" and case.solver.reuse(case.dim) == 20
+    assert case.solver.pc_reuse == "auto" and reuse_steps(case.solver.pc_reuse, case.dim) == 20
     a, b = os.path.join(shared_tmp, "straight"), os.path.join(shared_tmp, "stopped")
     sa = Simulation(case, comm, a, quiet=True).run()
     assert sa["status"] == "ok" and sa["ppe_setups"] < sa["steps"] / 5   # reuse in force

@@ -13,10 +13,9 @@ import dataclasses
 import math
 import os
 import typing
-from dataclasses import dataclass, field
+from dataclasses import MISSING, dataclass, field
 from typing import Literal
 
-import numpy as np
 import yaml
 
 
@@ -36,32 +35,42 @@ def _expected(key, wanted, value):
 
 class Range(typing.NamedTuple):
     """The values a number may take: ``lo`` / ``hi`` (None: unbounded), each end open or
-    closed; ``note`` follows the message (e.g. "(0 = off)").  Declared on the field
-    (:func:`ranged`), checked by :func:`check_ranges` and shown in docs/case-files.md."""
+    closed; ``also``, one value allowed outside them (the 0 that turns a key off);
+    ``note`` follows the message (e.g. "(0 = off)").  Declared on the field
+    (:func:`ranged`), checked by :func:`check_ranges` and shown in docs/case-files.md.
+    A key that also takes a word (``time.dt: auto``) is checked only when it is a number."""
     lo: typing.Optional[float] = None
     hi: typing.Optional[float] = None
     lo_open: bool = False
     hi_open: bool = False
     note: str = ""
+    also: typing.Optional[float] = None
 
     def holds(self, v):
+        if isinstance(v, str) or v == self.also:   # a Literal alternative, or the value allowed besides
+            return True
         lo_ok = self.lo is None or (v > self.lo if self.lo_open else v >= self.lo)
         hi_ok = self.hi is None or (v < self.hi if self.hi_open else v <= self.hi)
         return lo_ok and hi_ok
 
-    def text(self):
+    def interval(self):
         if self.hi is None:
             return f"{'>' if self.lo_open else '>='} {self.lo:g}"
         return f"{'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}{')' if self.hi_open else ']'}"
 
+    def text(self):
+        return self.interval() if self.also is None else f"{self.also:g} or {self.interval()}"
+
     def message(self, v):
-        what = f"must be {self.text()}" if self.hi is None else f"must lie in {self.text()}"
+        where = f"be {self.interval()}" if self.hi is None else f"lie in {self.interval()}"
+        what = f"must {where}" if self.also is None else f"must be {self.also:g} or {where}"
         return f"{v} {what}" + (f" {self.note}" if self.note else "")
 
 
-def ranged(default, lo=None, hi=None, lo_open=False, hi_open=False, note=""):
-    """A field with a default and the :class:`Range` its value must lie in."""
-    return field(default=default, metadata={"range": Range(lo, hi, lo_open, hi_open, note)})
+def ranged(default, lo=None, hi=None, lo_open=False, hi_open=False, note="", also=None):
+    """A field with a default (``dataclasses.MISSING``: a required key) and the
+    :class:`Range` its value must lie in."""
+    return field(default=default, metadata={"range": Range(lo, hi, lo_open, hi_open, note, also)})
 
 
 def check_ranges(obj, prefix=""):
@@ -80,17 +89,9 @@ def check_ranges(obj, prefix=""):
 
 @dataclass(frozen=True)
 class Particles:
-    spacing: float                    # initial particle spacing dx [m]
-    h_ratio: float = 1.2              # smoothing length h = h_ratio * dx
-    wall_layers: int = 0              # layers of wall particles; 0 = the fewest the support needs, ceil(2h/dx - 1/2)
-
-    def validate(self, key):
-        if not self.spacing > 0:
-            raise ConfigError(f"{key}.spacing", f"{self.spacing} must be > 0")
-        if not 1.0 <= self.h_ratio <= 2.0:
-            raise ConfigError(f"{key}.h_ratio", f"{self.h_ratio} must lie in [1, 2]")
-        if self.wall_layers < 0:
-            raise ConfigError(f"{key}.wall_layers", f"{self.wall_layers} must be >= 0")
+    spacing: float = ranged(MISSING, 0, lo_open=True)  # initial particle spacing dx [m]
+    h_ratio: float = ranged(1.2, 1, 2)  # smoothing length h = h_ratio * dx
+    wall_layers: int = ranged(0, 0)  # layers of wall particles; 0 = the fewest the support needs, ceil(2h/dx - 1/2)
 
     @property
     def h(self):
@@ -129,8 +130,8 @@ class Fluid:
 
 @dataclass(frozen=True)
 class Time:
-    dt: typing.Union[float, Literal["auto"]]   # fixed time step [s], or auto (sph_petsc.physics.timestep)
-    t_end: float                      # end time [s]
+    dt: typing.Union[float, Literal["auto"]] = ranged(MISSING, 0, lo_open=True, note="or auto")  # fixed time step [s], or auto (sph_petsc.physics.timestep)
+    t_end: float = ranged(MISSING, 0, lo_open=True)  # end time [s]
     output_interval: float = ranged(0.1, 0)  # HDF5 snapshot interval [s]; 0 = none
     cfl: float = ranged(0.25, 0, 1, lo_open=True)  # C of the step limits C h/|u|max and C sqrt(h/|f|); fixed dt: warn past C h/|u|max
 
@@ -153,48 +154,6 @@ def is_number(text):
         return True
     except ValueError:
         return False
-
-
-def read_motion_file(path):
-    """(t, {dof: values}) of a motion file: a header line naming the columns (t and any of
-    x, y, z, roll, pitch, yaw), comma- or whitespace-separated, then one row per time.
-    Raises ValueError with a one-line reason."""
-    try:
-        with open(path) as fh:
-            lines = [ln for ln in fh.read().splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    except OSError as e:
-        raise ValueError(f"cannot read '{path}': {e.strerror}") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"'{path}' is not a text file") from None
-    if len(lines) < 2:
-        raise ValueError(f"'{path}' needs a header line and rows")
-    split = (lambda s: [c.strip() for c in s.split(",")]) if "," in lines[0] else str.split
-    names = [c.lower() for c in split(lines[0])]
-    unknown = [c for c in names if c != "t" and c not in FILE_COLUMNS]
-    if unknown:
-        raise ValueError(f"unknown column '{unknown[0]}' in '{path}' (columns are t, {', '.join(FILE_COLUMNS)})")
-    if "t" not in names or len(set(names)) != len(names):
-        raise ValueError(f"the header of '{path}' must name a column t and each column once, got {names}")
-    rows = []
-    for k, ln in enumerate(lines[1:], start=2):
-        cells = split(ln)
-        try:
-            vals = [float(c) for c in cells]
-        except ValueError:
-            raise ValueError(f"row {k} of '{path}' is not numbers: {ln.strip()[:60]!r}") from None
-        if len(vals) != len(names):
-            raise ValueError(f"row {k} of '{path}' has {len(vals)} values for {len(names)} columns")
-        rows.append(vals)
-    data = np.array(rows)
-    if not np.all(np.isfinite(data)):
-        raise ValueError(f"'{path}' holds a non-finite value")
-    t = data[:, names.index("t")]
-    if len(t) < 4:
-        raise ValueError(f"'{path}' needs at least 4 rows for its cubic spline, got {len(t)}")
-    if np.any(np.diff(t) <= 0):
-        k = int(np.argmax(np.diff(t) <= 0))
-        raise ValueError(f"the time column of '{path}' must increase, but row {k + 3} ({t[k + 1]}) follows {t[k]}")
-    return t, {FILE_COLUMNS[c]: data[:, i] for i, c in enumerate(names) if c != "t"}
 
 
 @dataclass(frozen=True)
@@ -222,57 +181,43 @@ class Motion:
     yaw: typing.Optional[Harmonic] = None     # rotation about z (3D)
     file: str = ""                    # type file: a table with a header naming t and any of x, y, z, roll, pitch, yaw (comma or whitespace separated; relative to the case file); cubic-spline interpolated
     angle_unit: Literal["deg", "rad"] = "deg"   # unit of the angles and phases
-    ramp: float = ranged(0.0, 0, note="(0 = none)")  # the motion is ramped in over this time [s] by the smooth step 10 s^3 - 15 s^4 + 6 s^5, s = t / ramp; 0 = none
+    # (below 1e-6 s or above 1e6 s, t_r ** 2 of the ramp would vanish or overflow)
+    ramp: float = ranged(0.0, 1e-6, 1e6, also=0.0, note="(0 = none)")  # the motion is ramped in over this time [s] by the smooth step 10 s^3 - 15 s^4 + 6 s^5, s = t / ramp; 0 = none
     centre: tuple[float, ...] = ()    # the rotation centre in the tank frame [m]; default the tank's bottom centre
 
     def validate(self, case):
+        """The cross-field checks (the type, the dimension); the motion file is read and
+        checked against the case where the motion is made (physics.motion.motion_record)."""
         given = [n for n in DOFS if getattr(self, n) is not None]
         if self.type != "harmonic" and given:
-            raise ConfigError(f"motion.{given[0]}", f"a harmonic degree of freedom needs motion.type: harmonic, "
-                              f"not {self.type}")
+            raise ConfigError(f"motion.{given[0]}", f"a harmonic degree of freedom needs motion.type: harmonic, not {self.type}")
         if self.type == "harmonic" and self.axis == "y" and case.dim == 2 and self.amplitude > 0:
             raise ConfigError("motion.axis", "'y' needs dim 3")
-        if case.dim == 2:
-            for n in given:
-                if n not in DOFS_2D:
-                    raise ConfigError(f"motion.{n}", f"needs dim 3 (2D takes {', '.join(DOFS_2D)})")
-        if 0 < self.ramp < 1e-6 or self.ramp > 1e6:   # (t_r ** 2 of the ramp would vanish or overflow)
-            raise ConfigError("motion.ramp", f"{self.ramp:g} s: give 0 (no ramp) or 1e-6 to 1e6 s")
+        for n in (given if case.dim == 2 else ()):
+            if n not in DOFS_2D:
+                raise ConfigError(f"motion.{n}", f"needs dim 3 (2D takes {', '.join(DOFS_2D)})")
         if self.centre and len(self.centre) != case.dim:
             raise ConfigError("motion.centre", f"needs {case.dim} coordinates, got {len(self.centre)}")
-        if self.centre and not all(math.isfinite(c) for c in self.centre):
-            raise ConfigError("motion.centre", f"{list(self.centre)} must be finite")
-        if self.type == "file":
-            if not self.file:
-                raise ConfigError("motion.file", "type file needs a motion file")
-            try:
-                t, cols = read_motion_file(self.file)
-            except ValueError as e:
-                raise ConfigError("motion.file", str(e)) from None
-            if case.dim == 2:
-                bad = [n for n, q in cols.items() if n not in DOFS_2D and np.any(q != 0)]
-                if bad:
-                    raise ConfigError("motion.file", f"column {bad[0]} needs dim 3 (2D takes x, z, pitch)")
-            if t[0] > 0 or t[-1] < case.time.t_end:
-                raise ConfigError("motion.file", f"the record spans {t[0]:g}-{t[-1]:g} s, too short for "
-                                  f"0-{case.time.t_end:g} s (time.t_end)")
-        elif self.file:
-            raise ConfigError("motion.file", f"a motion file needs motion.type: file, not {self.type}")
+        if (self.type == "file") != bool(self.file):
+            raise ConfigError("motion.file", "type file needs a motion file" if self.type == "file" else
+                              f"a motion file needs motion.type: file, not {self.type}")
 
 
 @dataclass(frozen=True)
 class Gate:
-    """The gate that holds a water column (``fill.length``) until it is lifted (geometry.gate_block)."""
+    """The gate that holds a water column (``fill.length``) until it is lifted (geometry.gate_block;
+    its lifting law and move: physics.gate.LiftingGate)."""
     speed: float = ranged(0.0, 0, note="(0 = no gate: the column is released at t = 0)")  # lift speed of the gate at the column's front face [m/s]; 0 = no gate, the column stands free at t = 0
     acceleration: float = ranged(0.0, 0, note="(0 = at full speed from t = 0)")  # the gate's constant acceleration up to its speed [m/s^2]; 0 = at full speed from t = 0
 
-    def lift(self, t):
-        """How far the gate has risen at time t [m]: s = a t^2 / 2 up to the speed V (at
-        t = V / a), then V t - V^2 / (2 a); with a = 0, s = V t."""
-        v, a = self.speed, self.acceleration
-        if a <= 0 or t >= v / a:
-            return v * t - (0.5 * v * v / a if a > 0 else 0.0)
-        return 0.5 * a * t * t
+    def validate(self, case):
+        """A gate needs a water column, and room for its layers downstream of it."""
+        dx, layers, room = case.particles.spacing, case.particles.layers, case.tank.size[0] - case.fill.length
+        if self.speed > 0 and not case.fill.length:
+            raise ConfigError("gate.speed", "a gate needs a water column (fill.length > 0)")
+        if self.speed > 0 and room < layers * dx:
+            raise ConfigError("gate.speed", f"the gate ({layers} layers of {dx} m) needs room downstream "
+                              f"of the column: {room:.4g} m between fill.length and the far wall")
 
 
 @dataclass(frozen=True)
@@ -281,6 +226,14 @@ class Initial:
     pressure: Literal["hydrostatic", "zero"] = "hydrostatic"   # the pressure at t = 0: rho g (depth - z), or 0 (the first PPE builds it)
     amplitude: float = 0.0            # standing wave: surface amplitude a [m]
     mode: int = 1                     # standing wave: mode number n, k = n pi / L
+
+    def validate(self, case):
+        """The standing wave's amplitude below the depth, and its mode: checked only when the
+        velocity is a standing wave (otherwise they are not read, and no range holds them)."""
+        if self.velocity == "standing_wave" and not 0 < self.amplitude < case.fill.depth:
+            raise ConfigError("initial.amplitude", f"{self.amplitude} must lie in (0, fill.depth)")
+        if self.velocity == "standing_wave" and self.mode < 1:
+            raise ConfigError("initial.mode", f"{self.mode} must be >= 1")
 
 
 @dataclass(frozen=True)
@@ -306,19 +259,21 @@ class Physics:
 class Solver:
     rtol: float = ranged(1.0e-8, 0, 1, True, True)  # PPE relative residual tolerance (-ksp_rtol)
     max_it: int = ranged(500, 1)      # PPE iteration limit (-ksp_max_it)
-    pc_reuse: typing.Union[int, Literal["auto"]] = "auto"   # reuse the preconditioner for up to this many steps (0 = rebuild each step); auto: 20 in 2D, 0 in 3D (Solver.reuse)
+    pc_reuse: typing.Union[int, Literal["auto"]] = ranged("auto", 0)  # reuse the preconditioner for up to this many steps (0 = rebuild each step); auto: 20 in 2D, 0 in 3D (physics.solver_defaults.reuse_steps)
     initial_guess: Literal["zero", "previous"] = "previous"   # PPE initial guess: the last pressure extrapolated with its last rate, p_n + dt (p_n - p_{n-1}) / dt_{n-1} (scheme._guess), or zero
     petsc_options: dict = field(default_factory=dict)   # further PETSc defaults, e.g. {pc_hypre_boomeramg_strong_threshold: 0.5}
 
-    def reuse(self, dim):
-        """The preconditioner reuse in steps: ``pc_reuse``, or for ``auto`` 20 in 2D and 0
-        in 3D.  A 2D PPE is cheap to solve and dear to set up (hypre's fixed costs), and
-        its systems change little from step to step; a 3D hierarchy is stale within a step
-        or two of a violent phase, and reuse needs a PPE row for every particle, dry walls
-        included (measurements in docs/performance.md)."""
-        if self.pc_reuse == "auto":
-            return 20 if dim == 2 else 0
-        return self.pc_reuse
+    def validate(self, case):
+        """The guess against the projection; each PETSc option a name without '-' and a
+        scalar (a free mapping: its entries have no field to carry a range)."""
+        if self.initial_guess == "previous" and case.physics.projection == "increment":
+            raise ConfigError("solver.initial_guess", "'previous' needs physics.projection: consistent "
+                              "(the increment form solves for p', for which p_n is no guess); use 'zero'")
+        for k, v in self.petsc_options.items():
+            if not isinstance(k, str) or k.startswith("-"):
+                raise ConfigError(f"solver.petsc_options.{k}", "option names are given without the leading '-'")
+            if not isinstance(v, (str, int, float, bool)) and v is not None:
+                raise ConfigError(f"solver.petsc_options.{k}", f"value {v!r} must be a scalar")
 
 
 @dataclass(frozen=True)
@@ -407,10 +362,32 @@ class Probes:
     wall_gauges: tuple[float, ...] = ()   # x of the two wall-elevation gauges; default dx/2 and L - dx/2
     wall_sensors: tuple[WallSensor, ...] = ()   # wall pressure sensors: the area mean of the pressure on a face (probes.WallSensors), every step in sensors.csv
 
+    def validate(self, case):
+        """Every probe inside the tank, in the case's dimension; sensors' names their own."""
+        size, dim = case.tank.size, case.dim
+        for k, g in enumerate(self.gauges):
+            if not 0 <= g.x <= size[0]:
+                raise ConfigError(f"probes.gauges[{k}].x", f"{g.x} m lies outside the tank")
+            if dim == 3 and g.y is not None and not 0 <= g.y <= size[1]:
+                raise ConfigError(f"probes.gauges[{k}].y", f"{g.y} m lies outside the tank")
+        for k, pr in enumerate(self.pressure):
+            _inside(f"probes.pressure[{k}].at", pr.at, case)
+        names = [s.name for s in self.wall_sensors]
+        for k, ws in enumerate(self.wall_sensors):
+            key = f"probes.wall_sensors[{k}]"
+            if not ws.name or names.index(ws.name) != k:
+                raise ConfigError(f"{key}.name", f"'{ws.name}' must be a name of its own (it heads a column)")
+            _inside(f"{key}.at", ws.at, case)
+            if ws.normal[1] == "y" and dim == 2:
+                raise ConfigError(f"{key}.normal", f"'{ws.normal}' needs dim 3 (2D faces are x or z)")
+        wg = self.wall_gauges
+        if wg and (len(wg) != 2 or not all(0 <= v <= size[0] for v in wg)):
+            raise ConfigError("probes.wall_gauges", f"{list(wg)} must be two x positions inside the tank")
+
 
 @dataclass(frozen=True)
 class Case:
-    dim: int                          # 2 or 3 (z is vertical)
+    dim: int = ranged(MISSING, 2, 3)  # 2 or 3 (z is vertical)
     particles: Particles
     tank: Tank
     fill: Fill
@@ -427,80 +404,28 @@ class Case:
     probes: Probes = field(default_factory=Probes)
 
     def validate(self):
-        dx = self.particles.spacing
-        if self.dim not in (2, 3):
-            raise ConfigError("dim", f"{self.dim} must be 2 or 3")
-        self.particles.validate("particles")
-        if len(self.tank.size) != self.dim:
-            raise ConfigError("tank.size", f"needs {self.dim} entries for dim {self.dim}, got {len(self.tank.size)}")
-        for k, s in enumerate(self.tank.size):
+        """Every declared :class:`Range` (:func:`check_ranges`), then the checks across keys,
+        each naming its key."""
+        check_ranges(self)   # every declared Range (ranged fields), in declaration order
+        dx, size, dim = self.particles.spacing, self.tank.size, self.dim
+        if len(size) != dim:
+            raise ConfigError("tank.size", f"needs {dim} entries for dim {dim}, got {len(size)}")
+        for k, s in enumerate(size):
             _at_least_a_spacing(f"tank.size[{k}]", s, dx)
-        height = self.tank.size[-1]
-        if not 0 < self.fill.depth <= height:
-            raise ConfigError("fill.depth", f"{self.fill.depth} m must lie in (0, tank height {height} m]")
+        if not 0 < self.fill.depth <= size[-1]:
+            raise ConfigError("fill.depth", f"{self.fill.depth} m must lie in (0, tank height {size[-1]} m]")
         _at_least_a_spacing("fill.depth", self.fill.depth, dx)
-        if not 0 <= self.fill.length <= self.tank.size[0]:
-            raise ConfigError("fill.length", f"{self.fill.length} m must lie in [0, tank length {self.tank.size[0]} m]")
+        if not 0 <= self.fill.length <= size[0]:
+            raise ConfigError("fill.length", f"{self.fill.length} m must lie in [0, tank length {size[0]} m]")
         if self.fill.length:
             _at_least_a_spacing("fill.length", self.fill.length, dx)
-        check_ranges(self)   # every declared Range (ranged fields), in declaration order
-        if not (self.time.adaptive or self.time.dt > 0):
-            raise ConfigError("time.dt", f"{self.time.dt} must be > 0 or auto")
-        if not self.time.t_end > 0:
-            raise ConfigError("time.t_end", f"{self.time.t_end} must be > 0")
         if not self.time.adaptive and self.time.dt > self.time.t_end:   # one step past the end: a typing error
             raise ConfigError("time.dt", f"{self.time.dt:g} s is longer than the run (time.t_end {self.time.t_end:g} s)")
-        self.motion.validate(self)
-        if self.gate.speed > 0:
-            if not self.fill.length:
-                raise ConfigError("gate.speed", "a gate needs a water column (fill.length > 0)")
-            room = self.tank.size[0] - self.fill.length
-            if room < self.particles.layers * dx:
-                raise ConfigError("gate.speed", f"the gate ({self.particles.layers} layers of {dx} m) needs room "
-                                  f"downstream of the column: {room:.4g} m between fill.length and the far wall")
-        if self.initial.velocity == "standing_wave":
-            if not 0 < self.initial.amplitude < self.fill.depth:
-                raise ConfigError("initial.amplitude", f"{self.initial.amplitude} must lie in (0, fill.depth)")
-            if self.initial.mode < 1:
-                raise ConfigError("initial.mode", f"{self.initial.mode} must be >= 1")
-        if self.solver.initial_guess == "previous" and self.physics.projection == "increment":
-            raise ConfigError("solver.initial_guess", "'previous' needs physics.projection: consistent "
-                              "(the increment form solves for p', for which p_n is no guess); use 'zero'")
-        if self.solver.pc_reuse != "auto" and self.solver.pc_reuse < 0:
-            raise ConfigError("solver.pc_reuse", f"{self.solver.pc_reuse} must be >= 0")
-        for k, v in self.solver.petsc_options.items():
-            if not isinstance(k, str) or k.startswith("-"):
-                raise ConfigError(f"solver.petsc_options.{k}", "option names are given without the leading '-'")
-            if not isinstance(v, (str, int, float, bool)) and v is not None:
-                raise ConfigError(f"solver.petsc_options.{k}", f"value {v!r} must be a scalar")
+        for section in (self.motion, self.gate, self.initial, self.solver):   # each section's checks across keys
+            section.validate(self)
         for k, st in enumerate(self.structures):
             st.validate(f"structures[{k}]", self)
-        for k, g in enumerate(self.probes.gauges):
-            if not 0 <= g.x <= self.tank.size[0]:
-                raise ConfigError(f"probes.gauges[{k}].x", f"{g.x} m lies outside the tank")
-            if self.dim == 3 and g.y is not None and not 0 <= g.y <= self.tank.size[1]:
-                raise ConfigError(f"probes.gauges[{k}].y", f"{g.y} m lies outside the tank")
-        for k, pr in enumerate(self.probes.pressure):
-            if len(pr.at) != self.dim:
-                raise ConfigError(f"probes.pressure[{k}].at", f"needs {self.dim} coordinates, got {len(pr.at)}")
-            for d, c in enumerate(pr.at):
-                if not 0 <= c <= self.tank.size[d]:
-                    raise ConfigError(f"probes.pressure[{k}].at[{d}]", f"{c} m lies outside the tank [0, {self.tank.size[d]}]")
-        names = [s.name for s in self.probes.wall_sensors]
-        for k, ws in enumerate(self.probes.wall_sensors):
-            key = f"probes.wall_sensors[{k}]"
-            if not ws.name or names.index(ws.name) != k:
-                raise ConfigError(f"{key}.name", f"'{ws.name}' must be a name of its own (it heads a column)")
-            if len(ws.at) != self.dim:
-                raise ConfigError(f"{key}.at", f"needs {self.dim} coordinates, got {len(ws.at)}")
-            for d, c in enumerate(ws.at):
-                if not 0 <= c <= self.tank.size[d]:
-                    raise ConfigError(f"{key}.at[{d}]", f"{c} m lies outside the tank [0, {self.tank.size[d]}]")
-            if ws.normal[1] == "y" and self.dim == 2:
-                raise ConfigError(f"{key}.normal", f"'{ws.normal}' needs dim 3 (2D faces are x or z)")
-        wg = self.probes.wall_gauges
-        if wg and (len(wg) != 2 or not all(0 <= v <= self.tank.size[0] for v in wg)):
-            raise ConfigError("probes.wall_gauges", f"{list(wg)} must be two x positions inside the tank")
+        self.probes.validate(self)
         return self
 
     @property
@@ -522,6 +447,15 @@ def _at_least_a_spacing(key, value, dx):
         raise ConfigError(key, f"{value} m must be finite and at least half a particle spacing ({dx} m)")
     if value / dx > MAX_SPACINGS:
         raise ConfigError(key, f"{value} m is more than {MAX_SPACINGS:.0e} particle spacings ({dx} m)")
+
+
+def _inside(key, at, case):
+    """A point of the case's dimension inside the tank (``key[d]`` names the coordinate)."""
+    if len(at) != case.dim:
+        raise ConfigError(key, f"needs {case.dim} coordinates, got {len(at)}")
+    for d, c in enumerate(at):
+        if not 0 <= c <= case.tank.size[d]:
+            raise ConfigError(f"{key}[{d}]", f"{c} m lies outside the tank [0, {case.tank.size[d]}]")
 
 
 def _type_name(tp):

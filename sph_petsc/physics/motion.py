@@ -39,7 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..config.case import DOFS, ROTATIONS, TRANSLATIONS, read_motion_file
+from ..config.case import DOFS, DOFS_2D, ROTATIONS, TRANSLATIONS, ConfigError
+from ..io.motion_file import read_motion_file
 
 
 class Harmonic:
@@ -56,7 +57,7 @@ class Harmonic:
 
 class Spline:
     """A natural cubic spline through (t_k, q_k) and its derivatives; held at the last value
-    past the record (the file must cover t_end, config.Motion)."""
+    past the record (the file must cover t_end, :func:`motion_record`)."""
 
     def __init__(self, t, q):
         from scipy.interpolate import CubicSpline
@@ -113,8 +114,30 @@ class State:
     alpha: np.ndarray
 
 
+def motion_record(case):
+    """(t, {dof: values}) of the motion file of ``case.motion`` (``motion.type: file``), or a
+    one-line :class:`ConfigError` naming ``motion.file``: the file unreadable or malformed
+    (:func:`sph_petsc.io.motion_file.read_motion_file`), a column of 3D motion nonzero in
+    2D, or a record that does not span 0 to ``time.t_end`` (the spline is held at its last
+    value past the record, so a short one would silently stop the tank)."""
+    m = case.motion
+    try:
+        t, cols = read_motion_file(m.file)
+    except ValueError as e:
+        raise ConfigError("motion.file", str(e)) from None
+    if case.dim == 2:
+        bad = [n for n, q in cols.items() if n not in DOFS_2D and np.any(q != 0)]
+        if bad:
+            raise ConfigError("motion.file", f"column {bad[0]} needs dim 3 (2D takes x, z, pitch)")
+    if t[0] > 0 or t[-1] < case.time.t_end:
+        raise ConfigError("motion.file", f"the record spans {t[0]:g}-{t[-1]:g} s, too short for "
+                          f"0-{case.time.t_end:g} s (time.t_end)")
+    return t, cols
+
+
 class TankMotion:
-    """The tank motion of ``case.motion`` (config.Motion): its pose at t, and the body force."""
+    """The tank motion of ``case.motion`` (config.Motion): its pose at t, and the body force.
+    A motion file is read and checked here (:func:`motion_record`, a ConfigError)."""
 
     def __init__(self, case):
         m = case.motion
@@ -136,7 +159,7 @@ class TankMotion:
                     self.signals[name] = Harmonic(h.amplitude * scale, h.period, h.phase * unit, h.mean * scale,
                                                   h.rate * scale)
         elif m.type == "file":
-            t, cols = read_motion_file(m.file)
+            t, cols = motion_record(case)
             for name, q in cols.items():
                 if np.any(q != 0):
                     self.signals[name] = Spline(t, q * (unit if name in ROTATIONS else 1.0))

@@ -54,14 +54,8 @@ f = (A w^2 sin(wt), -g) for a harmonic surge x_T = A sin(wt), and with a rotatio
 Euler, Coriolis and centrifugal terms, per particle.  The predictor takes f at t_n with
 u_n; the PPE's wall rows take each fluid neighbour's f at t_{n+1} with u*.
 
-The gate (``gate.speed`` V > 0, :func:`sph_petsc.physics.geometry.gate_block`): a wall block against
-the water column's front face, translated upward by s(t) (``config.Gate.lift``) at every
-move, so that the water flows out under its rising lower edge, as in a dam-break
-experiment whose door is pulled up (Lauber & Hager 1998 give the opening time below which
-a release counts as instantaneous, t < sqrt(2 H / g); the experiments' doors are slower).
-The gate moves in the plane of its face, so the no-penetration condition on it is that
-of a wall at rest, and its particles carry zero velocity in the sums: its shear on the
-water is a boundary layer sqrt(nu t) (0.1 mm over 10 ms for water) far below any spacing.
+The gate (``gate.speed`` V > 0): a wall block against the water column's front face, lifted
+at every move, after the particles' own (:mod:`sph_petsc.physics.gate`).
 """
 
 from __future__ import annotations
@@ -74,8 +68,9 @@ from typing import NamedTuple
 
 import numpy as np
 from ..sph import boundary, fused, operators as op
-from .geometry import gate_ids
+from .gate import LiftingGate
 from .motion import TankMotion
+from .solver_defaults import reuse_steps
 from ..sph.neighbors import NeighbourSearch, cell_order
 
 
@@ -185,10 +180,10 @@ class SMACScheme:
         self.guard_counts = {"solid_contacts": 0, "wall_contacts": 0, "fluid_collisions": 0, "collision_impulses": 0.0}
         # with a reused preconditioner the PPE keeps one row per owned particle, so that its
         # size changes only when particles migrate (see operators.ppe_rows)
-        self.full_layout = case.solver.reuse(case.dim) > 0
+        self.full_layout = reuse_steps(case.solver.pc_reuse, case.dim) > 0
         self.fixed_diag = boundary.interior_diagonal(self.dim, self.dx, k.h, k.alpha, k.eta2) \
             if self.full_layout else 0.0
-        self.gate_ids = gate_ids(case)
+        self.gate = LiftingGate(case)
         self.motion = TankMotion(case)
 
     def body_force(self, t, x, u):
@@ -392,19 +387,6 @@ class SMACScheme:
             u_new += du
             p_prime[:nb.n] += dp
 
-    def move_gate(self, parts, t, dt):
-        """Lift the gate's particles from s(t) to s(t + dt) (module docstring); it stops once
-        its lower edge has cleared the tank's height."""
-        lo, hi = self.gate_ids
-        if hi == lo:
-            return
-        gate = self.case.gate
-        top = self.case.tank.size[-1]
-        rise = min(gate.lift(t + dt), top) - min(gate.lift(t), top)
-        if rise > 0:
-            mine = (parts.pid >= lo) & (parts.pid < hi)
-            parts.x[mine, -1] += rise
-
     def move(self, parts, nb, u_new, p_prime, dr, dt):
         with self.phases("operators"):
             n, fluid = nb.n, nb.fluid
@@ -436,7 +418,7 @@ class SMACScheme:
             self.shift_correction(parts, nb, code, u_new, p_prime, dr)
         fluid = nb.fluid
         parts = self.move(parts, nb, u_new, p_prime, dr, dt)
-        self.move_gate(parts, t, dt)
+        self.gate.move(parts, t, dt)
         speed2 = float((u_new[fluid] ** 2).sum(axis=1).max()) if fluid.any() else 0.0
         n_surface = int(((code == boundary.DIRICHLET) & fluid).sum())
         return parts, StepStats(its, n_surface, np.sqrt(speed2))

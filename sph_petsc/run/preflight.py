@@ -18,8 +18,10 @@ Memory
     (``MemAvailable``); ``--force`` runs anyway.
 
 Motion
-    A tank motion whose peak acceleration passes 100 g, or its speed the speed of sound in
-    water, is refused (:func:`check_motion`): a typing error, not a motion.
+    A motion file that cannot be read, or does not fit the case, is refused, ``--force`` or
+    not (``physics.motion.motion_record``).  A tank motion whose peak acceleration passes
+    100 g, or its speed the speed of sound in water, is refused (:func:`check_motion`): a
+    typing error, not a motion.
 
 PETSc options
     A KSP on one process and a 4 x 4 matrix is created and set up with the solver's
@@ -207,11 +209,13 @@ def check_motion(case, force=False):
     amplitude; its rate when the rate is what fails; ``motion.ramp`` when a held offset
     (``mean``) is ramped in too fast; for a record, ``motion.file``.
     """
-    if case.motion.type == "none" or force:
+    if case.motion.type == "none":
         return
     from ..physics.motion import TankMotion
 
-    motion = TankMotion(case)
+    motion = TankMotion(case)   # reads and checks a motion file (ConfigError naming motion.file)
+    if force:
+        return
     m = case.motion
     for name, (acc, speed, t) in motion.peaks(case.time.t_end).items():
         fast = acc > MAX_TANK_G * G0

@@ -25,6 +25,7 @@ from ..core.particles import Particles
 from ..parallel.ppe import PPESolver, SolverError
 from ..sph.probes import Gauges, WallElevation, WallSensors
 from ..physics.scheme import SMACScheme
+from ..physics.solver_defaults import reuse_steps
 from ..core.runstate import RunState
 from ..physics.timestep import stable_dt
 from ..core.timing import PHASES, Phases
@@ -125,7 +126,7 @@ class Simulation:
             self.rs = RunState.restore(self.resume)
         n_all = self.rs.n_fluid + self.rs.n_wall
         s = case.solver   # the solver's defaults depend on the dimension and the size (ppe.boomeramg_defaults)
-        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.reuse(case.dim), case.dim, n_all)
+        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, reuse_steps(s.pc_reuse, case.dim), case.dim, n_all)
         self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
         self.parts = parts if self.resume is None else self._restore(self.resume)
         self.max_rank_owned = comm.allreduce(self.parts.n_owned, op=MPI.MAX)   # no rank holds the whole case

@@ -118,7 +118,7 @@ def rows(cls=config.Case, prefix=""):
         kind = _type_name(tp)
         if "range" in f.metadata:   # config.Range: the values the key may take
             r = f.metadata["range"]
-            kind += f" in {r.text()}" if r.hi is not None else f" {r.text()}"
+            kind += f" in {r.text()}" if r.hi is not None and r.also is None else f" {r.text()}"
         out.append((key, kind, _default(f), notes[f.name]))
         if typing.get_origin(tp) is tuple and dataclasses.is_dataclass(typing.get_args(tp)[0]):
             out += rows(typing.get_args(tp)[0], key + "[].")
