@@ -24,6 +24,7 @@ from ..io.output import OutputError, check_writes, reset_writes, write_summary
 from ..core.particles import Particles
 from ..parallel.ppe import PPESolver, SolverError
 from ..physics.scheme import SMACScheme
+from ..physics.solver_defaults import reuse_steps
 from ..core.runstate import RunState
 from ..core.state import per_rank
 from ..physics.timestep import TimeStepper
@@ -125,7 +126,7 @@ class Simulation:
             self.rs = RunState.restore(self.resume)
         n_all = self.rs.n_fluid + self.rs.n_wall
         s = case.solver   # the solver's defaults depend on the dimension and the size (ppe.boomeramg_defaults)
-        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, s.reuse(case.dim), case.dim, n_all)
+        self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, reuse_steps(s.pc_reuse, case.dim), case.dim, n_all)
         self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
         self.stepper = TimeStepper(case, self.scheme.motion, comm)
         ctx = RunContext(case, comm, out_dir, self.phases, self.scheme.motion, lambda: self.save_checkpoint(self.rs),
