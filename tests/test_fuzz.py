@@ -1,6 +1,6 @@
 """Generated bad inputs (issue: reliability): mutations of the shipped cases and of --set
 values, drawn by Hypothesis, through what the command line does before the first step
-(``bench/fuzz.py``'s generator and check, motion records among them; the bench runs 10 000 and
+(``sph_petsc/tools/fuzz.py``: the generator and check, motion records among them; the bench runs 10 000 and
 200 through mpirun).
 Every input is accepted, or refused with a one-line ConfigError: never another exception."""
 
@@ -10,7 +10,7 @@ import random
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from bench.fuzz import check_in_process, mutate
+from sph_petsc.tools.fuzz import check_in_process, mutate
 from conftest import CASES, run_cli
 from sph_petsc.run import preflight
 from sph_petsc.config.case import ConfigError, load_case
@@ -27,7 +27,7 @@ def test_generated_inputs_are_clean(tmp_path, rnd):
 def test_mutated_motion_records_reach_the_record_check(tmp_path):
     """The motion-record mutations are read as records (the case finds its file) and every
     one is refused or accepted cleanly; most are refused by the record's own checks."""
-    from bench.fuzz import MOTION_CASE, RECORD, mutate_record
+    from sph_petsc.tools.fuzz import MOTION_CASE, RECORD, mutate_record
 
     rng = random.Random(7)
     labels = {mutate_record(rng)[0] for _ in range(5000)}   # the generator itself never fails

@@ -7,10 +7,13 @@ Measurements: :func:`hydrostatic_error` and :func:`hydrostatic_rms` (still water
 p = rho g (h - z)), :func:`velocity_noise` (particle-scale velocity noise),
 :func:`first_period` and :func:`extract` (sloshing periods and damping from a record),
 :func:`front_record` and :func:`record_error` (a dam-break front against an experiment's
-points, :func:`reference_points`), :func:`window_max`.
+points, :func:`reference_points`), :func:`window_max`, :func:`record_vs_experiment` (a sensor's
+record against an experiment's: peak, impulse, RMS).
 Wall pressure sensors: :func:`sensor_record`, :func:`bin_means` (the record of a sensor
 sampling at a given rate), :func:`impacts` (peak and impulse of each impact), :func:`first_impact` (arrival and impulse).
-Over runs: :func:`median_run`, :func:`phase_row`, :func:`median_shares`, :func:`ensemble`.
+Over runs: :func:`median_run`, :func:`phase_row`, :func:`median_shares`, :func:`ensemble`,
+:func:`ordering` (ensembles ordered only beyond their spread), :func:`observed_order` (of convergence).
+Sloshing: :func:`wall_rises`, :func:`cycle_peaks`.
 Theory: :func:`pitch_sloshing_linear` (a 2D tank pitching, linear potential flow).
 """
 
@@ -147,6 +150,42 @@ def record_error(t_ref, y_ref, t, y, delay=0.0):
     return float(np.sqrt(np.mean((np.interp(t_ref[m] - delay, t, y) - y_ref[m]) ** 2)))
 
 
+def record_vs_experiment(t, p, t_ref, p_ref, window=None, norm="peak"):
+    """A simulated record (t, p) against an experiment's (t_ref, p_ref), over ``window`` =
+    (t0, t1) (default: the experiment's span).  With R the experiment's finite points in the
+    window, S the record's finite samples in it, and p(t_R) the record interpolated
+    linearly at R's times:
+
+    * ``peak`` = max_S p at ``peak_t``; ``peak_exp`` = max_R p_ref at ``peak_t_exp``;
+      ``peak_ratio`` = peak / peak_exp;
+    * ``rms`` = sqrt(mean_R (p(t_R) - p_ref)^2) / N, with N = max_R p_ref (``norm="peak"``)
+      or max_R p_ref - min_R p_ref (``norm="range"``); ``rms_fluct`` the same with each
+      side's mean over R removed first; ``mean_sim`` = mean_R p(t_R), ``mean_exp`` = mean_R p_ref;
+    * ``impulse_ratio`` = int p dt / int p_ref dt over [max(t0, first t_R), min(t1, last t_R)],
+      both linear between their points (trapezoidal, 4001 points).
+
+    Every value is nan where R or S is empty."""
+    t, p, t_ref, p_ref = (np.asarray(a, float) for a in (t, p, t_ref, p_ref))
+    lo, hi = window if window is not None else (t_ref[0], t_ref[-1])
+    r = (t_ref >= lo) & (t_ref <= hi) & np.isfinite(p_ref)
+    s = (t >= lo) & (t <= hi) & np.isfinite(p)
+    keys = ("peak", "peak_t", "peak_exp", "peak_t_exp", "peak_ratio", "rms", "rms_fluct", "mean_sim", "mean_exp",
+            "impulse_ratio")
+    if not r.any() or not s.any():
+        return dict.fromkeys(keys, float("nan"))
+    tr, pr = t_ref[r], p_ref[r]
+    fin = np.isfinite(p)
+    at = np.interp(tr, t[fin], p[fin])
+    n = pr.max() if norm == "peak" else np.ptp(pr)
+    ks, kr = int(np.argmax(p[s])), int(np.argmax(pr))
+    grid = np.linspace(max(lo, tr[0]), min(hi, tr[-1]), 4001)
+    return {"peak": float(p[s][ks]), "peak_t": float(t[s][ks]), "peak_exp": float(pr[kr]), "peak_t_exp": float(tr[kr]),
+            "peak_ratio": float(p[s][ks] / pr[kr]), "rms": float(np.sqrt(np.mean((at - pr) ** 2)) / n),
+            "rms_fluct": float(np.sqrt(np.mean(((at - at.mean()) - (pr - pr.mean())) ** 2)) / n),
+            "mean_sim": float(at.mean()), "mean_exp": float(pr.mean()),
+            "impulse_ratio": float(np.trapz(np.interp(grid, t[fin], p[fin]), grid) / np.trapz(np.interp(grid, tr, pr), grid))}
+
+
 # -- wall pressure sensors -----------------------------------------------------------
 def sensor_record(run_dir):
     """{column: values} of the run's sensors.csv: ``t`` and ``p_<name>``, every step."""
@@ -247,6 +286,27 @@ def ensemble(values):
     v = np.asarray(values, dtype=float)
     return {"mean": float(np.mean(v)), "min": float(np.min(v)), "max": float(np.max(v)),
             "spread": float(np.ptp(v)), "n": len(v)}
+
+
+def ordering(stats, key="rise_both", min_members=3):
+    """(names by mean, below, overlap) of ensembles ``stats`` (name -> {key: :func:`ensemble`}):
+    pairs (a, b) with a's ensemble wholly below b's in ``key``, and pairs that overlap (or
+    where an ensemble has fewer than ``min_members`` members: no claim either way)."""
+    below, overlap = [], []
+    names = sorted((c for c in stats if key in stats[c]), key=lambda c: stats[c][key]["mean"])
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            enough = min(stats[a][key]["n"], stats[b][key]["n"]) >= min_members
+            (below if enough and stats[a][key]["max"] < stats[b][key]["min"] else overlap).append((a, b))
+    return names, below, overlap
+
+
+def observed_order(errors, spacings):
+    """p of error ~ dx^p, least squares in log-log over the finite, positive errors (nan
+    with fewer than two)."""
+    e, h = np.asarray(errors, float), np.asarray(spacings, float)
+    ok = np.isfinite(e) & (e > 0)
+    return float(np.polyfit(np.log(h[ok]), np.log(e[ok]), 1)[0]) if ok.sum() >= 2 else float("nan")
 
 
 # -- sloshing records ----------------------------------------------------------------
@@ -377,3 +437,31 @@ def pitch_sloshing_linear(length, depth, pivot_z, rates, t, xi, modes=60):
     theta = np.array([rates(tt)[0] for tt in t])
     modes_at = np.sin(np.outer(np.atleast_1d(xi), k))          # (len(xi), m)
     return theta[None, :] * np.atleast_1d(xi)[:, None] - modes_at @ sol.y[m:] / g
+
+
+def wall_rises(run_dir, window, arm_top):
+    """The largest rise at the left and right wall gauges over ``window``, the larger of the
+    two (``rise_both``), the fraction of the window in which either gauge stands above
+    ``arm_top``, and the largest rise at the open-water gauge x = 0.20 m (probes.csv
+    ``eta_x020``; None for a case without it)."""
+    t, left, right = wall_elevation(run_dir)
+    k = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
+    rl, rr = window_max(t, left, window), window_max(t, right, window)
+    x020, path = None, os.path.join(run_dir, "probes.csv")
+    if os.path.exists(path):
+        header, d = read_series(path)
+        if "eta_x020" in header:
+            x020 = window_max(d[:, 0], d[:, header.index("eta_x020")], window)
+    return {"rise_left": rl, "rise_right": rr, "rise_both": max(rl, rr),
+            "over_arm_fraction": float(np.mean((left[k] > arm_top) | (right[k] > arm_top))), "rise_x020": x020}
+
+
+def cycle_peaks(run_dir, period):
+    """Per forcing cycle of ``period``: the time at its end and the largest rise at either wall in it."""
+    t, left, right = wall_elevation(run_dir)
+    ends, peaks = [], []
+    for c in range(int(t[-1] / period)):
+        k = (t >= c * period) & (t < (c + 1) * period)
+        ends.append((c + 1) * period)
+        peaks.append(np.nanmax(np.maximum(left[k], right[k])))
+    return np.array(ends), np.array(peaks)
