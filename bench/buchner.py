@@ -15,31 +15,22 @@ footer gives the change between successive levels.  Writes OUT/buchner.md and .j
 import math
 import os
 
-import numpy as np
-
 from bench.common import ROOT
-from bench.study import STEPS, WALL, Study, Variant, metric_columns
-from sph_petsc.post.analysis import bin_means, reference_points, sensor_record
+from bench.study import STEPS, WALL, Study, ladder, metric_columns
+from sph_petsc.post.analysis import bin_means, record_vs_experiment, reference_points, sensor_record
 
 H, G = 0.6, 9.81
 DATA = {p: os.path.join(ROOT, "bench", "data", f"dambreak2d_buchner2002_wallpressure_{p}.csv") for p in ("P1", "P2")}
 
 
-def loads(run_dir, args):
-    """Per sensor: peak ratio, impulse ratio and RMS / experiment's peak, over the record's span."""
-    rec = sensor_record(run_dir)
-    out = {}
+def loads(run_dir, args=None):
+    """Per sensor: peak ratio, impulse ratio and RMS / experiment's peak, over the record's span
+    (:func:`sph_petsc.post.analysis.record_vs_experiment`, dimensionless)."""
+    rec, out = sensor_record(run_dir), {}
     for name, path in DATA.items():
-        t_ref, p_ref = reference_points(path)
         t, p = bin_means(rec["t"], rec[f"p_{name}"], 1000.0)
-        ts, ps = t * math.sqrt(G / H), p / (1000.0 * G * H)
-        span = (ts >= t_ref[0]) & (ts <= t_ref[-1])
-        sim_at_ref = np.interp(t_ref, ts, ps)
-        grid = np.linspace(t_ref[0], t_ref[-1], 4001)
-        out[f"{name}_peak_ratio"] = float(ps[span].max() / p_ref.max())
-        out[f"{name}_impulse_ratio"] = float(np.trapz(np.interp(grid, ts, ps), grid) /
-                                             np.trapz(np.interp(grid, t_ref, p_ref), grid))
-        out[f"{name}_rms"] = float(np.sqrt(np.mean((sim_at_ref - p_ref) ** 2)) / p_ref.max())
+        m = record_vs_experiment(t * math.sqrt(G / H), p / (1000.0 * G * H), *reference_points(path))
+        out.update({f"{name}_{k}": m[k] for k in ("peak_ratio", "impulse_ratio", "rms")})
     return out
 
 
@@ -62,8 +53,8 @@ STUDY = Study(
     options=[(("--spacings",), dict(type=float, nargs="+", default=[0.02, 0.01, 0.005])),
              (("--ranks",), dict(type=int, default=2)), (("--t-end",), dict(type=float, default=1.9))],
     overrides=lambda a: [f"time.t_end={a.t_end}", "output.snapshots=false"],
-    variants=lambda a: [Variant(f"dx = H/{H / dx:.0f}", [f"particles.spacing={dx}"], a.ranks) for dx in a.spacings],
-    columns=[key for key in (STEPS, WALL)] + COLUMNS, measure=loads, footer=footer)
+    variants=lambda a: ladder(a.spacings, lambda dx: f"dx = H/{H / dx:.0f}", a.ranks),
+    columns=[STEPS, WALL] + COLUMNS, measure=loads, footer=footer)
 main = STUDY.main
 
 if __name__ == "__main__":

@@ -16,33 +16,23 @@ docs/figures/pitch_3d.png.  Writes OUT/pitch_3d.md and .json.
 
 import os
 
-import numpy as np
-
 from bench.common import ROOT
-from bench.study import STEPS, WALL, Study, Variant, metric_columns
-from sph_petsc.post.analysis import reference_points, sensor_record
+from bench.study import STEPS, WALL, Study, ladder, metric_columns
+from sph_petsc.post.analysis import record_vs_experiment, reference_points, sensor_record
 
 DATA = {p: os.path.join(ROOT, "bench", "data", f"sloshing_akyildiz2006_pitch_{p[1:]}.csv") for p in ("T2", "T8")}
 FROM = 3.0   # [s]: the comparison starts here (the issue's window; the start-up is left out)
-RECORDS = {}
 
 
-def loads(run_dir, args):
-    rec = sensor_record(run_dir)
-    out = {}
+def loads(run_dir, args=None):
+    """Per transducer, from FROM on (:func:`sph_petsc.post.analysis.record_vs_experiment`, RMS
+    over the measured range), and the record itself (``_records``: for the figure only)."""
+    rec, out = sensor_record(run_dir), {"_records": {}}
     for name, path in DATA.items():
-        t_ref, p_ref = reference_points(path)
         t, p = rec["t"], rec[f"p_{name}"] / 1e3
-        m = t_ref >= FROM
-        sim = np.interp(t_ref[m], t, p)
-        rng = np.ptp(p_ref[m])
-        out[f"{name}_rms"] = float(np.sqrt(np.mean((sim - p_ref[m]) ** 2)) / rng)
-        out[f"{name}_rms_fluct"] = float(np.sqrt(np.mean(((sim - sim.mean()) - (p_ref[m] - p_ref[m].mean())) ** 2))
-                                         / rng)
-        late = t >= FROM
-        out[f"{name}_peak_ratio"] = float(p[late].max() / p_ref[m].max())
-        out[f"{name}_mean_sim"], out[f"{name}_mean_exp"] = float(sim.mean()), float(p_ref[m].mean())
-        RECORDS.setdefault(run_dir, {})[name] = (t, p)
+        m = record_vs_experiment(t, p, *reference_points(path), window=(FROM, float("inf")), norm="range")
+        out.update({f"{name}_{k}": m[k] for k in ("rms", "rms_fluct", "peak_ratio", "mean_sim", "mean_exp")})
+        out["_records"][name] = (t, p)
     return out
 
 
@@ -56,8 +46,8 @@ def footer(medians, args):
     for ax, (name, path) in zip(axes, DATA.items()):
         t_ref, p_ref = reference_points(path)
         ax.plot(t_ref, p_ref, "ko", ms=4, label="Akyildiz & Unal 2006 (digitised)")
-        for label, (run, recs) in zip(medians, RECORDS.items()):
-            t, p = recs[name]
+        for label, m in medians.items():
+            t, p = m["_records"][name]
             ax.plot(t, p, lw=1, label=label)
         ax.axvline(FROM, color="0.7", lw=0.8)
         ax.set_ylabel(f"{name} [kPa]")
@@ -88,7 +78,7 @@ STUDY = Study(
     options=[(("--spacings",), dict(type=float, nargs="+", default=[0.03, 0.02])),
              (("--ranks",), dict(type=int, default=2)), (("--t-end",), dict(type=float, default=10.0))],
     overrides=lambda a: [f"time.t_end={a.t_end}", "output.snapshots=false"],
-    variants=lambda a: [Variant(f"dx = {dx * 100:g} cm", [f"particles.spacing={dx}"], a.ranks) for dx in a.spacings],
+    variants=lambda a: ladder(a.spacings, lambda dx: f"dx = {dx * 100:g} cm", a.ranks),
     columns=[STEPS, WALL] + COLUMNS, measure=loads, footer=footer)
 main = STUDY.main
 

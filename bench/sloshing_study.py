@@ -43,8 +43,7 @@ import numpy as np
 from sph_petsc.run.runner import mpi_env, mpirun, run_case
 
 from bench.common import ROOT, write_results
-from sph_petsc.post.analysis import ensemble, window_max
-from sph_petsc.io.output import read_series
+from sph_petsc.post.analysis import cycle_peaks, ensemble, ordering, wall_rises
 
 SEED_PERIOD = 1.1363
 GEOMETRIES = {"none": "slosh.yaml", "l_seed": "slosh_l_baffle.yaml", "l_lid": "slosh_l_lid.yaml",
@@ -92,58 +91,6 @@ def member(config, rtol, period, runs):
     sets = [f"motion.period={period:.4f}", f"solver.rtol={rtol}",
             "time.output_interval=0.05" if rtol == SNAPSHOT_RTOL else "output.snapshots=false"]
     return run_case(GEOMETRIES[geom], out, sets, 1)
-
-
-def elevation(out):
-    return read_series(os.path.join(out, "wall_elevation.csv"))[1]
-
-
-def open_water(out):
-    """Largest rise in 10-20 s at the open-water gauge x = 0.20 m (probes.csv ``eta_x020``),
-    or None when the case has no such gauge (the bare tank's case file has none)."""
-    path = os.path.join(out, "probes.csv")
-    if not os.path.exists(path):
-        return None
-    header, d = read_series(path)
-    if "eta_x020" not in header:
-        return None
-    return window_max(d[:, 0], d[:, header.index("eta_x020")], WINDOW)
-
-
-def measures(out):
-    d = elevation(out)
-    k = (d[:, 0] >= WINDOW[0] - 1e-9) & (d[:, 0] <= WINDOW[1] + 1e-9)
-    left, right = window_max(d[:, 0], d[:, 1], WINDOW), window_max(d[:, 0], d[:, 2], WINDOW)
-    over = float(np.mean((d[k, 1] > ARM_TOP) | (d[k, 2] > ARM_TOP)))
-    return {"rise_left": left, "rise_right": right, "rise_both": max(left, right), "over_arm_fraction": over,
-            "rise_x020": open_water(out)}
-
-
-def cycle_peaks(out, period):
-    """Per forcing cycle: the time at its end and the largest rise at either wall in it."""
-    d = elevation(out)
-    n = int(d[-1, 0] / period)
-    t, peak = [], []
-    for c in range(n):
-        k = (d[:, 0] >= c * period) & (d[:, 0] < (c + 1) * period)
-        t.append((c + 1) * period)
-        peak.append(np.nanmax(np.maximum(d[k, 1], d[k, 2])))
-    return np.array(t), np.array(peak)
-
-
-def ordering(stats, key="rise_both"):
-    """Pairs (a, b) with a's ensemble wholly below b's in ``key``, and pairs that overlap
-    (or whose ensembles have fewer than MIN_MEMBERS members: no claim either way)."""
-    below, overlap = [], []
-    names = sorted((c for c in stats if key in stats[c]), key=lambda c: stats[c][key]["mean"])
-    for i, a in enumerate(names):
-        for b in names[i + 1:]:
-            enough = min(stats[a][key]["n"], stats[b][key]["n"]) >= MIN_MEMBERS
-            if enough and stats[a][key]["max"] < stats[b][key]["min"]:
-                below.append((a, b))
-            else:
-                overlap.append((a, b))
-    return names, below, overlap
 
 
 def figures(runs, periods, stats, fig_dir):
@@ -224,7 +171,7 @@ def main():
                    "steps": s.get("steps"), "n_fluid": s.get("n_fluid"), "n_fluid_final": s.get("n_fluid_final"),
                    "version": s.get("version")}
             if s["status"] == "ok":
-                row.update(measures(out))
+                row.update(wall_rises(out, WINDOW, ARM_TOP))
             results[c].append(row)
         ok = [m for m in results[c] if m["status"] == "ok"]
         if ok:
@@ -272,7 +219,7 @@ def main():
     orders = {}
     for key, what in (("rise_both", "the largest rise at either wall gauge (`both`)"),
                       ("rise_x020", "the largest rise in open water at x = 0.2 m (the cases with that gauge)")):
-        names, below, overlap = ordering(stats, key)
+        names, below, overlap = ordering(stats, key, MIN_MEMBERS)
         orders[key] = {"names": names, "below": below, "overlap": overlap}
         lines += ["", f"Ordering by {what}, lowest first: " + ", ".join(LABELS[c] for c in names) + ".", ""]
         lines += [f"- {LABELS[a]} < {LABELS[b]}: the ranges do not overlap." for a, b in below]

@@ -14,6 +14,7 @@ Measures, per run (written as a markdown table and a JSON next to it):
   run ends earlier): our gauge (water height = elevation above still water + 0.55 m; 0 where the gauge
   line is dry) interpolated linearly onto the experiment's 1 kHz times;
 * the P1 impact peak (the largest pressure in 0-1 s) and its time, against the experiment's
+  (:func:`sph_petsc.post.analysis.record_vs_experiment`)
   (raw samples, no filter, no offset removed: the experiment's offset is ~ +-50 Pa);
 * the same peak of a 10 ms running mean of each signal (both alike, on a 1 ms grid: the
   length of the experiment's impact rise), which a single-step spike cannot set;
@@ -32,7 +33,7 @@ import numpy as np
 
 from sph_petsc.plot import load_run
 from bench.common import ROOT
-from sph_petsc.post.analysis import bin_means, first_impact, record_error, sensor_record
+from sph_petsc.post.analysis import bin_means, first_impact, record_error, record_vs_experiment, sensor_record
 
 EXP = os.path.join(ROOT, "bench", "data", "spheric_test2_kleefsman2005_exp.csv")
 DEPTH = 0.55          # the benchmark's initial water height [m]: the RMS reference
@@ -40,6 +41,7 @@ ARRIVAL = 0.01        # water height that counts as arrival at a gauge [m]
 GAUGES = ("H1", "H2", "H3", "H4")
 SENSORS = tuple(f"P{k}" for k in range(1, 9))
 IMPACT_THRESHOLD = 500.0   # [Pa]: arrival at a pressure sensor, well above the experiment's +-90 Pa offset noise
+FIRST_SECOND = (-np.inf, 1.0)   # the impact peak's window [s]
 IMPACT_WINDOW = 0.1        # [s]: the first impact's impulse, from arrival over the peak and its decay
 
 
@@ -70,14 +72,6 @@ def arrival(t, height):
     return float(t[wet[0]]) if len(wet) else float("nan")
 
 
-def peak(t, p, t1=1.0):
-    m = (t <= t1) & np.isfinite(p)
-    if not m.any():
-        return float("nan"), float("nan")
-    k = int(np.argmax(np.where(m, p, -np.inf)))
-    return float(p[k]), float(t[k])
-
-
 def running_mean_peak(t, p, window=0.010, t1=1.0):
     """The largest ``window`` running mean of p in 0-t1 s, on a 1 ms grid (both signals alike)."""
     grid = np.arange(0.0, t1, 0.001)
@@ -103,9 +97,8 @@ def measure(run, exp):
     for g in ("H1", "H2"):
         row[f"{g}_arrival"] = arrival(sim["t"], sim[g])
         row[f"{g}_arrival_exp"] = arrival(exp["t"], exp[g])
-    row["P1_peak"], row["P1_peak_t"] = peak(sim["t"], sim["P1"])
-    row["P1_peak_exp"], row["P1_peak_t_exp"] = peak(exp["t"], exp["P1"])
-    row["P1_peak_ratio"] = row["P1_peak"] / row["P1_peak_exp"]
+    m = record_vs_experiment(sim["t"], sim["P1"], exp["t"], exp["P1"], window=FIRST_SECOND)
+    row.update({f"P1_{k}": m[k] for k in ("peak", "peak_t", "peak_exp", "peak_t_exp", "peak_ratio")})
     row["P1_peak_10ms"] = running_mean_peak(sim["t"], sim["P1"])
     row["P1_peak_10ms_exp"] = running_mean_peak(exp["t"], exp["P1"])
     sampled = sampled_sensors(run, summary)
@@ -135,9 +128,8 @@ def wall_sensor_loads(ts, ps, exp):
     arrival and impulse of the first impact (IMPACT_WINDOW seconds from where p first
     exceeds IMPACT_THRESHOLD, sph_petsc.post.analysis.first_impact), against the experiment's
     1 kHz record."""
-    k = ts <= 1.0
-    out = {"P1_sensor_peak": float(ps[k].max()), "P1_sensor_peak_t": float(ts[k][np.argmax(ps[k])])}
-    out["P1_sensor_peak_ratio"] = out["P1_sensor_peak"] / float(exp["P1"][exp["t"] <= 1.0].max())
+    m = record_vs_experiment(ts, ps, exp["t"], exp["P1"], window=FIRST_SECOND)
+    out = {f"P1_sensor_{k}": m[k] for k in ("peak", "peak_t", "peak_ratio")}
     out["P1_arrival"], out["P1_impulse"] = first_impact(ts, ps, IMPACT_THRESHOLD, IMPACT_WINDOW)
     out["P1_arrival_exp"], out["P1_impulse_exp"] = first_impact(exp["t"], exp["P1"], IMPACT_THRESHOLD, IMPACT_WINDOW)
     out["P1_impulse_ratio"] = out["P1_impulse"] / out["P1_impulse_exp"]

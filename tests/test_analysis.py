@@ -111,3 +111,58 @@ def test_runs_statistics():
     assert row[PHASES[0]] == pytest.approx(30.0) and row["rest"] == pytest.approx(300.0 - 30.0 * len(PHASES))
     assert an.median_shares(runs[:3]) == {k: pytest.approx(10.0) for k in PHASES}
     assert an.ensemble([1.0, 3.0, 2.0]) == {"mean": 2.0, "min": 1.0, "max": 3.0, "spread": 2.0, "n": 3}
+
+
+def test_record_vs_experiment_on_a_hand_made_record():
+    """A record 1.5 times the experiment's triangle (plus an offset of 1): the peak, impulse
+    and RMS by the docstring's formulas, over the reference's span and over a window."""
+    t_ref = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    p_ref = np.array([1.0, 2.0, 3.0, 2.0, 1.0])
+    t = np.linspace(0.0, 4.0, 401)
+    p = 1.5 * np.interp(t, t_ref, p_ref)
+    m = an.record_vs_experiment(t, p, t_ref, p_ref)
+    assert m["peak"] == pytest.approx(4.5) and m["peak_t"] == pytest.approx(2.0)
+    assert m["peak_exp"] == 3.0 and m["peak_t_exp"] == 2.0 and m["peak_ratio"] == pytest.approx(1.5)
+    assert m["impulse_ratio"] == pytest.approx(1.5, rel=1e-12)           # both linear between the points
+    diff = 0.5 * p_ref                                                   # p(t_R) - p_ref
+    assert m["rms"] == pytest.approx(math.sqrt(np.mean(diff ** 2)) / 3.0)    # over the experiment's peak
+    assert m["rms_fluct"] == pytest.approx(math.sqrt(np.mean((diff - diff.mean()) ** 2)) / 3.0)
+    assert m["mean_sim"] == pytest.approx(1.5 * 1.8) and m["mean_exp"] == pytest.approx(1.8)
+    # from t = 2.5 on, over the measured range (3 - 1 at the points 3, 4 gives 2 - 1 = 1)
+    w = an.record_vs_experiment(t, p, t_ref, p_ref, window=(2.5, float("inf")), norm="range")
+    assert w["peak"] == pytest.approx(1.5 * 2.5) and w["peak_exp"] == 2.0
+    assert w["rms"] == pytest.approx(math.sqrt(np.mean((0.5 * np.array([2.0, 1.0])) ** 2)) / 1.0)
+    # a NaN in the record is left out; an empty window gives nan
+    p[200] = np.nan
+    assert an.record_vs_experiment(t, p, t_ref, p_ref)["peak"] == pytest.approx(1.5 * np.interp(1.99, t_ref, p_ref))
+    assert all(math.isnan(v) for v in an.record_vs_experiment(t, p, t_ref, p_ref, window=(5.0, 6.0)).values())
+
+
+def test_ensembles_are_ordered_only_beyond_the_spread(tmp_path):
+    """Ensembles are ordered only where their ranges do not overlap and each has 3 members;
+    the rises are read in the window only (the seed's sloshing study)."""
+    def ens(lo, hi, n=3):
+        return {"rise_both": {"mean": (lo + hi) / 2, "min": lo, "max": hi, "n": n}}
+
+    stats = {"box": ens(0.07, 0.09), "l_seed": ens(0.085, 0.10), "none_own": ens(0.25, 0.33),
+             "l_lid": ens(0.02, 0.024, n=2)}
+    names, below, overlap = an.ordering(stats)
+    assert names == ["l_lid", "box", "l_seed", "none_own"]
+    assert ("box", "none_own") in below and ("l_seed", "none_own") in below
+    assert ("box", "l_seed") in overlap                      # overlapping ranges
+    assert ("l_lid", "box") in overlap                       # two members only: no claim
+    out = tmp_path / "run"
+    out.mkdir()
+    t = np.arange(0, 20.001, 0.01)
+    left = np.where(t < 10, 0.5, 0.01 * np.sin(t))           # the start-up peak must not count
+    np.savetxt(out / "wall_elevation.csv", np.column_stack([t, left, 0.02 + 0 * t]), delimiter=",",
+               header="time,left,right", comments="")
+    m = an.wall_rises(str(out), (10.0, 20.0), 0.015)
+    assert abs(m["rise_left"] - 0.01) < 1e-4 and m["rise_both"] == 0.02 and m["rise_x020"] is None
+    tc, peaks = an.cycle_peaks(str(out), 2.0)
+    assert len(tc) == 10 and peaks[0] == 0.5 and abs(peaks[-1] - 0.02) < 1e-12
+
+
+def test_observed_order():
+    assert an.observed_order([4e-2, 1e-2, 2.5e-3], [0.02, 0.01, 0.005]) == pytest.approx(2.0)
+    assert math.isnan(an.observed_order([1e-2, float("nan")], [0.02, 0.01]))

@@ -96,33 +96,6 @@ def test_headline_benchmark_smoke(tmp_path):
     assert raw["1e-3"][0]["ranks"] == 1 and raw["auto"][0]["dt"] == "auto"    # the settings were in force
 
 
-def test_sloshing_study_claims_an_ordering_only_beyond_the_spread(tmp_path):
-    """Ensembles are ordered only where their ranges do not overlap and each has 3 members;
-    the rises are read in the 10-20 s window only."""
-    import bench.sloshing_study as st
-
-    def ens(lo, hi, n=3):
-        return {"rise_both": {"mean": (lo + hi) / 2, "min": lo, "max": hi, "n": n}}
-
-    stats = {"box": ens(0.07, 0.09), "l_seed": ens(0.085, 0.10), "none_own": ens(0.25, 0.33),
-             "l_lid": ens(0.02, 0.024, n=2)}
-    names, below, overlap = st.ordering(stats)
-    assert names == ["l_lid", "box", "l_seed", "none_own"]
-    assert ("box", "none_own") in below and ("l_seed", "none_own") in below
-    assert ("box", "l_seed") in overlap                      # overlapping ranges
-    assert ("l_lid", "box") in overlap                       # two members only: no claim
-    out = tmp_path / "run"
-    out.mkdir()
-    t = np.arange(0, 20.001, 0.01)
-    left = np.where(t < 10, 0.5, 0.01 * np.sin(t))           # the start-up peak must not count
-    np.savetxt(out / "wall_elevation.csv", np.column_stack([t, left, 0.02 + 0 * t]), delimiter=",",
-               header="time,left,right", comments="")
-    m = st.measures(str(out))
-    assert abs(m["rise_left"] - 0.01) < 1e-4 and m["rise_both"] == 0.02 and m["rise_x020"] is None
-    tc, peaks = st.cycle_peaks(str(out), 2.0)
-    assert len(tc) == 10 and peaks[0] == 0.5 and abs(peaks[-1] - 0.02) < 1e-12
-
-
 @pytest.mark.bench
 def test_cost_model_benchmark_smoke(tmp_path):
     """The cost model runs on 2 ranks, counts the work of its steps and measures a positive

@@ -2,6 +2,7 @@
 uniform acceleration, their sampled record and impacts (analysis), and a run that writes
 sensors.csv."""
 
+import math
 import os
 
 import numpy as np
@@ -164,7 +165,6 @@ def test_a_short_2d_impact_gives_loads_within_its_ladder(tmp_path):
     on each side: a change of the scheme that moves the impact load shows here."""
     import json
 
-    from bench.buchner import loads
     from conftest import ROOT
 
     with open(os.path.join(ROOT, "bench", "results", "buchner.json")) as fh:
@@ -174,7 +174,11 @@ def test_a_short_2d_impact_gives_loads_within_its_ladder(tmp_path):
                  "--set", "particles.spacing=0.02", "--set", "output.snapshots=false"], ranks=2)
     assert r.returncode == 0, r.stderr
     assert an.summary(str(out))["config"]["particles"]["spacing"] == 0.02
-    got = loads(str(out), None)
+    rec = an.sensor_record(str(out))
+    t, p = an.bin_means(rec["t"], rec["p_P1"], 1000.0)
+    h, g = 0.6, 9.81   # bench/buchner.py's measure: p / rho g H against t sqrt(g / H), over the record's span
+    ref = an.reference_points(os.path.join(ROOT, "bench", "data", "dambreak2d_buchner2002_wallpressure_P1.csv"))
+    got = {f"P1_{k}": v for k, v in an.record_vs_experiment(t * math.sqrt(g / h), p / (1000.0 * g * h), *ref).items()}
     for key in ("P1_peak_ratio", "P1_impulse_ratio"):
         values = [run[key] for run in ladder]
         lo, hi = min(values), max(values)
