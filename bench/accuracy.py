@@ -22,20 +22,19 @@ short runs, for CI):
 
 Prints a markdown table (particles, steps, wall seconds, error, observed order between
 successive levels and a least-squares order over the ladder), writes it to
-``OUT/accuracy.md`` with the raw numbers in ``OUT/accuracy.json``, and plots error against
-wall time (log-log) in ``OUT/accuracy.png``.
+``OUT/accuracy.md`` (``--name``) with the raw numbers in ``OUT/accuracy.json``, and plots error
+against wall time (log-log) in ``OUT/accuracy.png``.
 """
 
-import argparse
 import math
 import os
-import tempfile
 
 import numpy as np
 
-from bench.common import ROOT, write_results
-from sph_petsc.post.analysis import extract, front_record, hydrostatic_error, record_error, reference_points, snapshots, wall_elevation
-from sph_petsc.run.runner import run_case
+from bench.common import ROOT
+from bench.study import PARTICLES, STEPS, Column, Study, cell, key, ladder, ladder_order, successive_order
+from sph_petsc.post.analysis import (extract, front_record, hydrostatic_error, record_error, reference_points,
+                                     snapshots, summary, wall_elevation)
 
 # a copy of ../shared/data/dambreak2d_martin_moyce1952_front.csv (its header cites the source)
 DATA = os.path.join(ROOT, "bench", "data", "dambreak2d_martin_moyce1952_front.csv")
@@ -49,23 +48,28 @@ FRONT_SPEED_T = (2.0, 3.0)
 ZETA_LAMINAR = -math.log(0.95) / 20 / (2 * math.pi)   # 5 % amplitude loss in 20 periods
 
 
-def err_hydrostatic(out, dx, smoke):
-    rms = hydrostatic_error(snapshots(out)[-1], 0.3, dx, 1000.0, 9.81)[0]
-    return {"pressure_rms": rms}
+def spacing(out):
+    return summary(out)["config"]["particles"]["spacing"]
 
 
-def err_standing_wave(out, dx, smoke):
+def err_hydrostatic(out, args=None):
+    dx = spacing(out)
+    return {"dx": dx, "pressure_rms": hydrostatic_error(snapshots(out)[-1], 0.3, dx, 1000.0, 9.81)[0]}
+
+
+def err_standing_wave(out, args=None):
     t, left, right = wall_elevation(out)
     t1 = 1.1133
     try:
         period, zeta, _ = extract(t, left - right)
     except ValueError:
-        return {"period": float("nan"), "damping_excess": float("nan")}
-    return {"period": abs(period - t1) / t1, "damping_excess": zeta - ZETA_LAMINAR,
+        return {"dx": spacing(out), "period": float("nan"), "damping_excess": float("nan")}
+    return {"dx": spacing(out), "period": abs(period - t1) / t1, "damping_excess": zeta - ZETA_LAMINAR,
             "T": period, "zeta": zeta}
 
 
-def err_dam_break(out, dx, smoke):
+def err_dam_break(out, args=None, dx=None):
+    dx = dx or spacing(out)
     t_ref, z_ref = reference_points(DATA)
     ts, zs = front_record(out, dx, a=0.1, g=9.81)
 
@@ -73,113 +77,87 @@ def err_dam_break(out, dx, smoke):
         k = (t >= FRONT_SPEED_T[0]) & (t <= FRONT_SPEED_T[1])
         return float(np.polyfit(t[k], z[k], 1)[0]) if k.sum() >= 2 else float("nan")
     v_sim, v_exp = speed(ts, zs), speed(t_ref, z_ref)
-    return {"front_rms": record_error(t_ref, z_ref, ts, zs),
+    return {"dx": dx, "front_rms": record_error(t_ref, z_ref, ts, zs),
             "front_speed": v_sim, "front_speed_exp": v_exp, "front_speed_excess": v_sim / v_exp - 1.0,
             # the experiment's gate delay, as the data file's header quotes it from the literature
             "front_rms_gate_shift": record_error(t_ref, z_ref, ts, zs, delay=GATE_SHIFT_T), "T_max": float(ts[-1]),
             "front_T": ts.tolist(), "front_Z": zs.tolist()}
 
 
-LADDERS = {
-    "hydrostatic": dict(
-        case="hydrostatic.yaml", levels=[0.02, 0.01, 0.005, 0.0025], error=err_hydrostatic, key="pressure_rms",
-        overrides=lambda dx, smoke: [f"particles.spacing={dx}", "tank.size=[0.2, 0.4]",
-                                     f"time.t_end={0.1 if smoke else 0.5}", f"time.output_interval={0.1 if smoke else 0.5}"]),
-    "standing_wave": dict(
-        case="standing_wave.yaml", levels=[0.05, 0.02, 0.01, 0.005], error=err_standing_wave, key="period",
-        overrides=lambda dx, smoke: [f"particles.spacing={dx}", f"time.t_end={0.2 if smoke else 5.57}",
-                                     "time.output_interval=0", "output.snapshots=false"]),
-    "dam_break": dict(
-        case="dam_break_2d.yaml", levels=[0.01, 0.005, 0.0025, 0.00125], error=err_dam_break, key="front_rms",
-        overrides=lambda dx, smoke: [f"particles.spacing={dx}", "time.dt=auto",
-                                     f"time.t_end={0.08 if smoke else 0.22}", "time.output_interval=0.005"]),
+LADDERS = {   # case, levels, measure, main error, overrides(smoke), step
+    "hydrostatic": ("hydrostatic.yaml", [0.02, 0.01, 0.005, 0.0025], err_hydrostatic, "pressure_rms",
+                    lambda smoke: ["tank.size=[0.2, 0.4]", f"time.t_end={0.1 if smoke else 0.5}",
+                                   f"time.output_interval={0.1 if smoke else 0.5}"], None),
+    "standing_wave": ("standing_wave.yaml", [0.05, 0.02, 0.01, 0.005], err_standing_wave, "period",
+                      lambda smoke: [f"time.t_end={0.2 if smoke else 5.57}", "time.output_interval=0",
+                                     "output.snapshots=false"], None),
+    "dam_break": ("dam_break_2d.yaml", [0.01, 0.005, 0.0025, 0.00125], err_dam_break, "front_rms",
+                  lambda smoke: [f"time.t_end={0.08 if smoke else 0.22}", "time.output_interval=0.005"], "auto"),
 }
 
 
-def order(errs, dxs):
-    e, h = np.array(errs, float), np.array(dxs, float)
-    ok = np.isfinite(e) & (e > 0)
-    if ok.sum() < 2:
-        return float("nan")
-    return float(np.polyfit(np.log(h[ok]), np.log(e[ok]), 1)[0])
+def variants(a):
+    return [v for name, (case, levels, err, main, over, dt) in LADDERS.items() if not a.only or name in a.only
+            for v in ladder(levels[:2] if a.smoke else levels, lambda dx: f"{name} dx={dx}", a.ranks, dt, over(a.smoke),
+                            case=case, measure=err, group=name, cells={"ladder": name, "key": main})]
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--ranks", type=int, default=2)
-    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
-    ap.add_argument("--only", nargs="+", choices=list(LADDERS))
-    ap.add_argument("--smoke", action="store_true", help="2 coarse levels, short runs (CI)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="a case override for every run of the ladder (e.g. physics.wall_slip=free_slip)")
-    ap.add_argument("--name", default="accuracy", help="file name of the results (OUT/NAME.md, .json, .png)")
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
-    rows, raw = [], {}
-    with tempfile.TemporaryDirectory() as tmp:
-        for name, lad in LADDERS.items():
-            if args.only and name not in args.only:
-                continue
-            levels = lad["levels"][:2] if args.smoke else lad["levels"]
-            res = []
-            for dx in levels:
-                out = os.path.join(tmp, f"{name}_{dx}")
-                s = run_case(lad["case"], out, lad["overrides"](dx, args.smoke) + args.set, args.ranks)
-                err = lad["error"](out, dx, args.smoke) if s["status"] == "ok" else {lad["key"]: float("nan")}
-                res.append({"dx": dx, "particles": s["n_fluid"] + s["n_wall"], "steps": s["steps"],
-                            "wall_seconds": s["wall_seconds"], "status": s["status"], **err})
-                print(f"{name} dx={dx}: {res[-1]}", flush=True)
-            raw[name] = res
-    lines = [f"Accuracy ladder on {args.ranks} ranks{' (smoke)' if args.smoke else ''}"
-             f"{', with ' + ' '.join(args.set) if args.set else ''}; "
-             "order p: error ~ dx^p between successive levels, and over the ladder (least squares).", "",
-             "| case | error | dx [m] | particles | steps | wall [s] | error value | p (successive) | p (ladder) |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    for name, res in raw.items():
-        keys = [k for k in ERROR_KEYS if k in res[0]]
-        for key in keys:
-            errs = [r.get(key, float("nan")) for r in res]
-            dxs = [r["dx"] for r in res]
-            p_all = order(np.abs(errs), dxs)
-            for k, r in enumerate(res):
-                p = "" if k == 0 else f"{order(np.abs(errs[k - 1:k + 1]), dxs[k - 1:k + 1]):.2f}"
-                note = "" if r["status"] == "ok" else f" ({r['status'][:40]})"
-                lines.append(f"| {name} | {key} | {r['dx']} | {r['particles']} | {r['steps']} | "
-                             f"{r['wall_seconds']:.1f} | {errs[k]:.3e}{note} | {p} | {p_all:.2f} |")
-    write_results(args.out, args.name, "\n".join(lines), raw)
+def rows(s):
+    """One row per error of the level (or its main error, for a failed run)."""
+    return [dict(s, _key=k) for k in ERROR_KEYS if k in s] or [dict(s, _key=s["_v"]["key"])]
+
+
+def plots(medians, args):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    name = args.name or "accuracy"
+    raw = {lad: [m for label, m in medians.items() if m and label.startswith(lad + " ")] for lad in LADDERS}
     fig, ax = plt.subplots(figsize=(6, 4))
-    for name, res in raw.items():
-        for key in [k for k in ERROR_KEYS if k in res[0]]:
-            w = [r["wall_seconds"] for r in res]
-            e = [abs(r.get(key, float("nan"))) for r in res]
-            ax.loglog(w, e, "o-", label=f"{name}: {key}")
+    for lad, res in ((k, v) for k, v in raw.items() if v):
+        for k in [k for k in ERROR_KEYS if k in res[0]]:
+            ax.loglog([r["wall_seconds"] for r in res], [abs(r.get(k, float("nan"))) for r in res], "o-",
+                      label=f"{lad}: {k}")
     ax.set_xlabel(f"wall time on {args.ranks} ranks [s]")
     ax.set_ylabel("error (relative, see table)")
     ax.set_title("error against wall time")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(args.out, f"{args.name}.png"), dpi=120)
-    if "dam_break" in raw:   # the surge fronts against the experiment
-        ref = np.array([r for r in np.loadtxt(DATA, delimiter=",", comments="#", dtype=str) if r[0] != "T"],
-                       dtype=float)
+    fig.savefig(os.path.join(args.out, f"{name}.png"), dpi=120)
+    if raw["dam_break"]:   # the surge fronts against the experiment
+        t_ref, z_ref = reference_points(DATA)
         fig, ax = plt.subplots(figsize=(6, 4))
-        ax.plot(ref[:, 0], ref[:, 1], "ks", label="Martin & Moyce 1952")
+        ax.plot(t_ref, z_ref, "ks", label="Martin & Moyce 1952")
         for r in raw["dam_break"]:
-            if "front_T" in r:
-                ax.plot(r["front_T"], r["front_Z"], "-", label=f"dx = {r['dx']} m")
+            ax.plot(r["front_T"], r["front_Z"], "-", label=f"dx = {r['dx']} m")
         ax.set_xlabel("T = t sqrt(2g/a)")
         ax.set_ylabel("Z = front x / a")
         ax.set_title("2D dam break, surge front (no time shift)")
         ax.legend(fontsize=8)
         fig.tight_layout()
-        fig.savefig(os.path.join(args.out, f"{args.name}_front.png"), dpi=120)
-    print(os.path.join(args.out, f"{args.name}.md"))
+        fig.savefig(os.path.join(args.out, f"{name}_front.png"), dpi=120)
+    return []
 
+
+def error_value(r):
+    note = "" if r["status"] == "ok" else f" ({r['status'][:40]})"
+    return f"{r.get(r['_key'], float('nan')):.3e}{note}"
+
+
+STUDY = Study(
+    name="accuracy", doc=__doc__, case=None, variants=variants, rows=rows, lead=False, phases=False,
+    footer=plots, footer_all=False,
+    options=[(("--ranks",), dict(type=int, default=2)), (("--only",), dict(nargs="+", choices=list(LADDERS))),
+             (("--smoke",), dict(action="store_true", help="2 coarse levels, short runs (CI)"))],
+    title=lambda a, runs: (f"Accuracy ladder on {a.ranks} ranks{' (smoke)' if a.smoke else ''}"
+                           f"{', with ' + ' '.join(a.extra) if a.extra else ''}; "
+                           "order p: error ~ dx^p between successive levels, and over the ladder (least squares)."),
+    columns=[cell("ladder", "case"), Column("error", lambda r: r["_key"]), cell("dx", "dx [m]"), PARTICLES, STEPS,
+             key("wall_seconds", "wall [s]", "{:.1f}"), Column("error value", error_value),
+             successive_order(lambda r: r["_key"]), ladder_order(lambda r: r["_key"])])
+main = STUDY.main
 
 if __name__ == "__main__":
     main()

@@ -107,7 +107,8 @@ def successive_order(error, header="p (successive)", fmt="{:.2f}"):
     """Cross-run: the observed order between this level and the previous one of the ladder
     (error ~ dx^p, :func:`sph_petsc.post.analysis.observed_order`); blank on the first."""
     return Column(header, lambda r, g, k: "" if k == 0 else fmt.format(observed_order(
-        [abs(x[error(x)]) for x in g[k - 1:k + 1]], [x["_v"]["dx"] for x in g[k - 1:k + 1]])), cross=True)
+        [abs(x.get(error(x), float("nan"))) for x in g[k - 1:k + 1]], [x["_v"]["dx"] for x in g[k - 1:k + 1]])),
+        cross=True)
 
 
 def ladder_order(error, header="p (ladder)", fmt="{:.2f}"):
@@ -199,13 +200,12 @@ class Study:
 
     def table(self, runs, args):
         medians = {label: median_run(ss) for label, ss in runs.items()}
-        rows, groups = [], {}
+        groups = {}
         for v in self.variants(args):
             ss = runs[v.label]
             s = dict(medians[v.label] or ss[0], _v=dict(v.cells, label=v.label, case=v.case or args.case),
                      _repeats=[x for x in ss if x.get("status") == "ok"])
             for r in self.rows(s):
-                rows.append(r)
                 groups.setdefault((v.group, r.get("_key")), []).append(r)
         group = {id(r): g for g in groups.values() for r in g}
         if self.title:
@@ -218,7 +218,7 @@ class Study:
         lead = ["variant", "status"] if self.lead else []
         lines += ["| " + " | ".join(lead + [c.header for c in self.columns]) + " |",
                   "|" + "---|" * (len(lead) + len(self.columns))]
-        for r in rows:
+        for r in (r for g in groups.values() for r in g):   # a group's rows together, in their order
             if self.lead and r.get("status") != "ok":
                 lines.append(f"| {r['_v']['label']} | {r['status'][:60]} |" + " |" * len(self.columns))
                 continue

@@ -27,7 +27,7 @@ def test_accuracy_benchmark_smoke(tmp_path):
     assert (tmp_path / "accuracy.png").stat().st_size > 1000
     # the hydrostatic error is the O(dx) surface offset: it must halve with dx
     import json
-    hyd = json.load(open(tmp_path / "accuracy.json"))["hydrostatic"]
+    hyd = [runs[0] for label, runs in json.load(open(tmp_path / "accuracy.json")).items() if label.startswith("hydrostatic")]
     assert hyd[1]["pressure_rms"] < 0.7 * hyd[0]["pressure_rms"]
 
 
