@@ -21,16 +21,9 @@ Buchner's case the wall loads (``bench/buchner.py``'s ``loads``).  Writes OUT/NA
 (``--name``, default guards).
 """
 
-import argparse
-import os
-import tempfile
-
-from sph_petsc.run.runner import run_case
-
-from bench.common import ROOT, write_results
-
 from bench.accuracy import err_dam_break
 from bench.buchner import loads
+from bench.study import STATUS, STEPS, Column, Study, Variant, cell, key
 from sph_petsc.post.analysis import bin_means, first_impact, sensor_record
 
 CASES = {
@@ -66,67 +59,59 @@ def sensor_load(run_dir, name):
     return {"sensor_peak": float(p[early].max()), "sensor_impulse": first_impact(t, p, 500.0, 0.1)[1]}
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--ranks", type=int, default=2)
-    ap.add_argument("--only", nargs="+", choices=list(CASES))
-    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
-    ap.add_argument("--name", default="guards", help="file name of the results (OUT/NAME.md, .json)")
-    ap.add_argument("--variants", nargs="+", choices=list(VARIANTS), help="only these variants")
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
-    res = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for name, c in CASES.items():
-            if args.only and name not in args.only:
-                continue
-            for var, ov in VARIANTS.items():
-                if args.variants and var not in args.variants:
-                    continue
-                out = os.path.join(tmp, f"{name}_{len(res)}")
-                s = run_case(c["file"], out, c["overrides"] + ov, args.ranks)
-                r = {"case": name, "variant": var, "status": s["status"], "t_final": s.get("t_final", float("nan")),
-                     "steps": s["steps"], "wall_seconds": s["wall_seconds"], "dt_mean": s.get("dt_mean", float("nan")),
-                     "n_fluid": s["n_fluid"], "n_fluid_final": s.get("n_fluid_final", 0),
-                     "n_spilled": s.get("n_spilled", 0), "max_speed": s.get("max_speed", float("nan"))}
-                t = max(r["t_final"], 1e-12)
-                for k in COUNTS:
-                    r[k + "_per_s"] = s.get(k, 0) / t
-                if "front_dx" in c and s["status"] == "ok":
-                    r["front_rms"] = err_dam_break(out, c["front_dx"], False)["front_rms"]
-                if c.get("loads") and s["status"] == "ok":
-                    r.update(loads(out, None))
-                if c.get("sensor") and s["status"] == "ok":
-                    r.update(sensor_load(out, c["sensor"]))
-                print(r, flush=True)
-                res.append(r)
-    lines = [f"Guards off one at a time, and the step halved, on {args.ranks} rank(s) (bench/guards.py).", "",
-             "| case | variant | status | t reached [s] | steps | mean dt [s] | fluid left / spilled | max speed [m/s] "
-             "| collisions /s | collision impulses /s | wall contacts /s | solid contacts /s | front RMS (Z) | wall [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in res:
-        front = f"{r['front_rms']:.3f}" if "front_rms" in r else ""
-        lines.append(f"| {r['case']} | {r['variant']} | {r['status'][:60]} | {r['t_final']:.3f} | {r['steps']} | "
-                     f"{r['dt_mean']:.2e} | {r['n_fluid_final']} / {r['n_spilled']} | {r['max_speed']:.2f} | "
-                     + " | ".join(f"{r[k + '_per_s']:.0f}" for k in COUNTS) + f" | {front} | {r['wall_seconds']:.0f} |")
-    sensed = [r for r in res if "sensor_peak" in r]
+def measure(c):
+    """The case's own measures of a run: the front error, Buchner's loads, a wall sensor's."""
+    def m(out, args):
+        r = {"front_rms": err_dam_break(out, dx=c["front_dx"])["front_rms"]} if "front_dx" in c else {}
+        return {**r, **(loads(out) if c.get("loads") else {}), **(sensor_load(out, c["sensor"]) if "sensor" in c else {})}
+    return m
+
+
+def variants(a):
+    return [Variant(f"{name}: {var}", c["overrides"] + ov, a.ranks, case=c["file"], measure=measure(c),
+                    cells={"case_name": name, "variant": var})
+            for name, c in CASES.items() if not a.only or name in a.only
+            for var, ov in VARIANTS.items() if not a.variants or var in a.variants]
+
+
+def per_second(k):
+    return Column(k.replace("_", " ").replace("fluid collisions", "collisions") + " /s",
+                  lambda s: s.get(k, 0) / max(s.get("t_final", float("nan")), 1e-12), "{:.0f}")
+
+
+def footer(medians, args):
+    lines, ok = [], [m for m in medians.values() if m]
+    sensed, loaded = [m for m in ok if "sensor_peak" in m], [m for m in ok if "P1_peak_ratio" in m]
     if sensed:
-        lines += ["", "SPHERIC Test 2's P1 as a wall sensor (1 kHz bin means): the peak of the first 0.6 s and the "
+        lines += ["SPHERIC Test 2's P1 as a wall sensor (1 kHz bin means): the peak of the first 0.6 s and the "
                   "impulse over 0.1 s from arrival (p > 500 Pa), against the experiment's 11.24 kPa and 797 Pa s:", "",
                   "| case | variant | P1 peak [kPa] | P1 impulse [Pa s] |", "|---|---|---|---|"]
-        for r in sensed:
-            lines.append(f"| {r['case']} | {r['variant']} | {r['sensor_peak'] / 1e3:.2f} | {r['sensor_impulse']:.0f} |")
-    loaded = [r for r in res if "P1_peak_ratio" in r]
+        lines += [f"| {r['_v']['case_name']} | {r['_v']['variant']} | {r['sensor_peak'] / 1e3:.2f} | "
+                  f"{r['sensor_impulse']:.0f} |" for r in sensed]
     if loaded:
-        lines += ["", "Wall pressure against Buchner (2002), bench/buchner.py's measures (1 kHz bin means, "
-                  "over the record's span):", "",
-                  "| case | variant | P1 peak ratio | P1 impulse ratio | P1 RMS / peak | P2 peak ratio | P2 impulse ratio "
-                  "| P2 RMS / peak |", "|---|---|---|---|---|---|---|---|"]
-        for r in loaded:
-            lines.append(f"| {r['case']} | {r['variant']} | " + " | ".join(
-                f"{r[f'{p}_{k}']:.2f}" for p in ("P1", "P2") for k in ("peak_ratio", "impulse_ratio", "rms")) + " |")
-    write_results(args.out, args.name, "\n".join(lines), res)
+        lines += ([""] if lines else []) + [
+            "Wall pressure against Buchner (2002), bench/buchner.py's measures (1 kHz bin means, "
+            "over the record's span):", "",
+            "| case | variant | P1 peak ratio | P1 impulse ratio | P1 RMS / peak | P2 peak ratio | P2 impulse ratio "
+            "| P2 RMS / peak |", "|---|---|---|---|---|---|---|---|"]
+        lines += [f"| {r['_v']['case_name']} | {r['_v']['variant']} | " + " | ".join(
+            f"{r[f'{p}_{k}']:.2f}" for p in ("P1", "P2") for k in ("peak_ratio", "impulse_ratio", "rms")) + " |"
+            for r in loaded]
+    return lines
 
+
+STUDY = Study(
+    name="guards", doc=__doc__, case=None, variants=variants, lead=False, phases=False, footer=footer, footer_all=False,
+    options=[(("--ranks",), dict(type=int, default=2)), (("--only",), dict(nargs="+", choices=list(CASES))),
+             (("--variants",), dict(nargs="+", choices=list(VARIANTS), help="only these variants"))],
+    title=lambda a, runs: f"Guards off one at a time, and the step halved, on {a.ranks} rank(s) (bench/guards.py).",
+    columns=[cell("case_name", "case"), cell("variant"), STATUS, key("t_final", "t reached [s]", "{:.3f}"), STEPS,
+             key("dt_mean", "mean dt [s]", "{:.2e}"),
+             Column("fluid left / spilled", lambda s: f"{s.get('n_fluid_final', 0)} / {s.get('n_spilled', 0)}"),
+             key("max_speed", "max speed [m/s]", "{:.2f}")] + [per_second(k) for k in COUNTS] + [
+             Column("front RMS (Z)", lambda s: f"{s['front_rms']:.3f}" if "front_rms" in s else ""),
+             key("wall_seconds", "wall [s]", "{:.0f}")])
+main = STUDY.main
 
 if __name__ == "__main__":
     main()

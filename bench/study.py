@@ -172,7 +172,7 @@ class Study:
         if self.case:
             ap.add_argument("--case", default=self.case, help="case file in cases/ (default %(default)s)")
         ap.add_argument("--set", dest="extra", action="append", default=[], metavar="KEY=VALUE",
-                        help="a further override for every variant")
+                        help="a further override for every variant (after the variant's own)")
         ap.add_argument("--out", default=RESULTS, help="where the table goes (default bench/results)")
         ap.add_argument("--name", default=None, help="file name of the results (OUT/NAME.md, .json)")
         for flags, kw in self.options:
@@ -184,14 +184,14 @@ class Study:
         """{label: [summary of each repeat]}: every variant once per repeat, in order."""
         variants = self.variants(args)
         runs = {v.label: [] for v in variants}
-        common = list(self.overrides(args)) + args.extra
+        common = list(self.overrides(args))
         with tempfile.TemporaryDirectory() as tmp:
             for k in range(args.repeat):
                 for i, v in enumerate(variants):
                     if v.once and k:
                         continue
                     out = os.path.join(tmp, f"{i}_{k}")
-                    s = run_case(v.case or args.case, out, common + list(v.overrides), v.ranks, list(v.args))
+                    s = run_case(v.case or args.case, out, common + list(v.overrides) + args.extra, v.ranks, list(v.args))
                     if s.get("status") == "ok":
                         s.update((v.measure or self.measure)(out, args))
                     runs[v.label].append(s)
@@ -199,12 +199,12 @@ class Study:
         return runs
 
     def table(self, runs, args):
-        medians = {label: median_run(ss) for label, ss in runs.items()}
-        groups = {}
+        medians, groups = {}, {}
         for v in self.variants(args):
-            ss = runs[v.label]
-            s = dict(medians[v.label] or ss[0], _v=dict(v.cells, label=v.label, case=v.case or args.case),
+            ss, m = runs[v.label], median_run(runs[v.label])
+            s = dict(m or ss[0], _v=dict(v.cells, label=v.label, case=v.case or args.case),
                      _repeats=[x for x in ss if x.get("status") == "ok"])
+            medians[v.label] = s if m else None
             for r in self.rows(s):
                 groups.setdefault((v.group, r.get("_key")), []).append(r)
         group = {id(r): g for g in groups.values() for r in g}
