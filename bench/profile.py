@@ -15,17 +15,11 @@ count, (peak_large - peak_small) / (N_large - N_small), which removes the fixed 
 of Python, PETSc, hypre and the Numba kernels.  Writes ``OUT/profile.md`` and ``.json``.
 """
 
-import argparse
-import os
 import statistics
-import sys
-import tempfile
 
-from sph_petsc.run.runner import run_case
-
-from bench.common import ROOT, write_results
-from sph_petsc.post.analysis import median_shares
+from bench.study import PARTICLES, Column, Study, Variant, cell, over_repeats
 from sph_petsc.core.timing import PHASES
+from sph_petsc.post.analysis import median_shares
 
 
 def cases(small_steps, large_steps):
@@ -36,59 +30,45 @@ def cases(small_steps, large_steps):
     }
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--small-steps", type=int, default=300)
-    ap.add_argument("--large-steps", type=int, default=10)
-    ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
-    ap.add_argument("--smoke", action="store_true", help="slosh only, 10 steps, once (CI)")
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
-    todo = cases(10 if args.smoke else args.small_steps, args.large_steps)
-    if args.smoke:
-        todo = {"slosh": todo["slosh"]}
-        args.repeat = 1
-    runs = {(c, r): [] for c in todo for r in args.ranks}
-    with tempfile.TemporaryDirectory() as tmp:
-        for k in range(args.repeat):
-            for cname, (case, over) in todo.items():
-                for r in args.ranks:
-                    s = run_case(case, os.path.join(tmp, f"{cname}_{r}_{k}"), over, r)
-                    if s.get("status") != "ok":
-                        sys.exit(f"profile: {cname} on {r} rank(s) failed: {s.get('status')}")
-                    runs[(cname, r)].append(s)
-                    print(f"{cname} {r} rank(s): {1e3 * s['seconds_per_step']:.2f} ms/step", flush=True)
-    head = ["case", "particles", "ranks", "ms/step", "speed-up"] + [f"{p} %" for p in PHASES] + \
-           ["assembly / solve", "peak memory [MB]"]
-    rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    raw = []
-    for cname in todo:
-        base = None
-        for r in args.ranks:
-            ss = runs[(cname, r)]
-            ms = statistics.median(1e3 * s["seconds_per_step"] for s in ss)
-            base = base or ms
-            shares = list(median_shares(ss).values())
-            ratio = statistics.median(s["phase_seconds"]["ppe_assembly"] / s["phase_seconds"]["ppe_solve"] for s in ss)
-            peak = statistics.median(s["peak_memory_bytes"] for s in ss)
-            n = ss[0]["n_fluid"] + ss[0]["n_wall"]
-            raw.append({"case": cname, "particles": n, "ranks": r, "ms_per_step": ms, "speedup": base / ms,
-                        "shares": dict(zip(PHASES, shares)), "assembly_over_solve": ratio, "peak_bytes": peak})
-            rows.append(f"| {cname} | {n} | {r} | {ms:.2f} | {base / ms:.2f} | "
-                        + " | ".join(f"{v:.0f}" for v in shares) + f" | {ratio:.2f} | {peak / 2 ** 20:.0f} |")
-    table = "\n".join(rows)
-    if len(todo) > 1:
-        lines = []
-        for r in args.ranks:
-            a, b = [x for x in raw if x["ranks"] == r][:2]
-            slope = (b["peak_bytes"] - a["peak_bytes"]) / (b["particles"] - a["particles"])
-            lines.append(f"peak memory per particle on {r} rank(s) (slope small -> large case): {slope:.0f} bytes")
-            raw.append({"ranks": r, "bytes_per_particle": slope})
-        table += "\n\n" + "\n".join(lines)
-    write_results(args.out, "profile_smoke" if args.smoke else "profile", table, raw)
+def variants(a):
+    todo = cases(10 if a.smoke else a.small_steps, a.large_steps)
+    return [Variant(f"{name} {r} rank(s)", over, r, case=case, group=name, once=a.smoke,
+                    cells={"case_name": name, "ranks": r})
+            for name, (case, over) in todo.items() if not a.smoke or name == "slosh" for r in a.ranks]
 
+
+def ms(s):
+    return statistics.median(1e3 * r["seconds_per_step"] for r in s["_repeats"])
+
+
+def peak(s):
+    return statistics.median(r["peak_memory_bytes"] for r in s["_repeats"])
+
+
+def memory(medians, args):
+    """Per rank count, the slope of the peak memory between the small and the large case."""
+    if args.smoke:
+        return []
+    lines = []
+    for r in args.ranks:
+        a, b = [m for m in medians.values() if m["_v"]["ranks"] == r][:2]
+        slope = (peak(b) - peak(a)) / (b["n_fluid"] + b["n_wall"] - a["n_fluid"] - a["n_wall"])
+        lines.append(f"peak memory per particle on {r} rank(s) (slope small -> large case): {slope:.0f} bytes")
+    return lines
+
+
+STUDY = Study(
+    name="profile", doc=__doc__, case=None, variants=variants, repeats=3, lead=False, phases=False, footer=memory,
+    title=lambda a, runs: "", filename=lambda a: "profile_smoke" if a.smoke else "profile",
+    options=[(("--small-steps",), dict(type=int, default=300)), (("--large-steps",), dict(type=int, default=10)),
+             (("--ranks",), dict(type=int, nargs="+", default=[1, 2])),
+             (("--smoke",), dict(action="store_true", help="slosh only, 10 steps, once (CI)"))],
+    columns=[cell("case_name", "case"), PARTICLES, cell("ranks"), Column("ms/step", ms, "{:.2f}"),
+             Column("speed-up", lambda r, g, k: ms(g[0]) / ms(r), "{:.2f}", cross=True)]
+    + [Column(f"{p} %", (lambda p: lambda s: median_shares(s["_repeats"])[p])(p), "{:.0f}") for p in PHASES]
+    + [over_repeats("assembly / solve", lambda s: s["phase_seconds"]["ppe_assembly"] / s["phase_seconds"]["ppe_solve"]),
+       Column("peak memory [MB]", lambda s: peak(s) / 2 ** 20, "{:.0f}")])
+main = STUDY.main
 
 if __name__ == "__main__":
     main()

@@ -146,7 +146,7 @@ class Study:
     variants name their cases (no ``--case``).  ``lead``: the table starts with the
     variant's label and status; else ``columns`` are the whole row.  ``rows(summary)``
     makes a variant several rows (each a dict; ``_key`` keeps cross-run groups apart);
-    ``title(args, runs)`` replaces the first line; ``phases`` adds the phase table."""
+    ``title(args, runs)`` replaces the first line (empty: none); ``phases`` adds the phase table."""
     name: str
     doc: str
     case: str | None
@@ -164,6 +164,7 @@ class Study:
     rows: Callable[[dict], list] = lambda s: [s]
     title: Callable | None = None
     phases: bool = True
+    filename: Callable | None = None   # filename(args): the results' name, unless --name
 
     def parser(self):
         ap = argparse.ArgumentParser(prog=f"python -m bench {self.name}", description=self.doc,
@@ -235,7 +236,7 @@ class Study:
         args = self.parser().parse_args(argv)
         os.makedirs(args.out, exist_ok=True)
         runs = self.run(args)
-        name = args.name or (self.name if args.case == self.case else
+        name = args.name or (self.filename(args) if self.filename else self.name if args.case == self.case else
                              f"{self.name}_{os.path.splitext(os.path.basename(args.case))[0]}")
         write_results(args.out, name, self.table(runs, args), {k: [public(s) for s in ss] for k, ss in runs.items()})
         return 0

@@ -44,11 +44,12 @@ def test_profile_benchmark_smoke(tmp_path):
     proc = run_script(["-m", "bench.profile", "--smoke", "--out", str(tmp_path)])
     assert proc.returncode == 0, proc.stderr[-2000:]
     import json
+    from sph_petsc.post.analysis import median_shares
     raw = json.load(open(tmp_path / "profile_smoke.json"))
-    assert [r["ranks"] for r in raw] == [1, 2]
-    for r in raw:
-        assert 50 < sum(r["shares"].values()) <= 101 * r["ranks"]      # the phases cover the step
-        assert r["peak_bytes"] > 10 * 2 ** 20                          # a real measurement, summed over ranks
+    assert [runs[0]["ranks"] for runs in raw.values()] == [1, 2]
+    for runs in raw.values():
+        assert 50 < sum(median_shares(runs).values()) <= 101 * runs[0]["ranks"]    # the phases cover the step
+        assert runs[0]["peak_memory_bytes"] > 10 * 2 ** 20                        # a real measurement, summed over ranks
 
 
 @pytest.mark.bench
