@@ -16,15 +16,12 @@ The slosh window is the first 400 steps, the calm start; whole 20 s runs with an
 reuse are compared in docs/performance.md.
 """
 
-import argparse
 import os
-import tempfile
 
 import numpy as np
 
-from sph_petsc.run.runner import run_case
-
-from bench.common import ROOT, write_results
+from bench.study import Column, Study, Variant, against_first
+from sph_petsc.io.output import read_snapshot
 
 # explicit settings (each replaces the case's solver.petsc_options; the slosh case's own is PMIS)
 PETSC_AMG = ["solver.petsc_options={}"]
@@ -58,57 +55,46 @@ CASES = {
 }
 
 
-def final_pressure(out):
-    from sph_petsc.io.output import read_snapshot
-
+def final_pressure(out, args=None):
+    """The fluid and wall pressure of the last snapshot (kept for the table only)."""
     d = os.path.join(out, "snapshots")
-    last = sorted(f for f in os.listdir(d) if f.endswith(".h5"))[-1]
-    return read_snapshot(os.path.join(d, last))["pressure"]
+    return {"_p": read_snapshot(os.path.join(d, sorted(f for f in os.listdir(d) if f.endswith(".h5"))[-1]))["pressure"]}
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--ranks", type=int, default=2)
-    ap.add_argument("--steps", type=int, default=400)
-    ap.add_argument("--big-steps", type=int, default=15)
-    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
-    ap.add_argument("--smoke", action="store_true", help="20 slosh steps, 2 configurations, no big case (CI)")
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
-    configs = CONFIGS[:2] if args.smoke else CONFIGS
-    cases = {"slosh": CASES["slosh"]} if args.smoke else CASES
-    steps = {"slosh": 20 if args.smoke else args.steps, "wave_153k": args.big_steps}
-    rows = ["| case | configuration | PPE its | PPE set-up+solve [ms/step] | assembly [ms/step] | step [ms] | "
-            "PC set-ups | max \\|Δp\\| / ρgh |", "|---|---|---|---|---|---|---|---|"]
-    raw = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for cname, (case, over) in cases.items():
-            ref = None
-            for k, (label, extra) in enumerate(configs):
-                if cname == "wave_153k" and k not in BIG_CONFIGS:
-                    continue
-                out = os.path.join(tmp, f"{cname}_{k}")
-                s = run_case(case, out, over(steps[cname]) + extra, args.ranks)
-                n = max(s["steps"], 1)
-                ph = s["phase_seconds"]
-                dp = float("nan")
-                if s["status"] == "ok":
-                    p = final_pressure(out)
-                    if ref is None:
-                        ref = p
-                    dp = float(np.abs(p - ref).max() / (1000 * 9.81 * 0.3)) if len(p) == len(ref) else float("nan")
-                rec = {"case": cname, "config": label, "its": s["ppe_iterations_mean"],
-                       "solve_ms": 1e3 * ph["ppe_solve"] / n, "assembly_ms": 1e3 * ph["ppe_assembly"] / n,
-                       "step_ms": 1e3 * s["seconds_per_step"], "setups": s.get("ppe_setups"), "dp": dp,
-                       "status": s["status"], "particles": s["n_fluid"] + s["n_wall"], "steps": s["steps"]}
-                raw.append(rec)
-                print(rec, flush=True)
-                status = "" if s["status"] == "ok" else f" ({s['status'][:30]})"
-                rows.append(f"| {cname} ({rec['particles']} particles, {rec['steps']} steps) | {label}{status} | "
-                            f"{rec['its']:.1f} | {rec['solve_ms']:.2f} | {rec['assembly_ms']:.2f} | "
-                            f"{rec['step_ms']:.1f} | {rec['setups']} | {dp:.1e} |")
-    write_results(args.out, "solvers", "\n".join(rows), raw)
+def variants(a):
+    steps = {"slosh": 20 if a.smoke else a.steps, "wave_153k": a.big_steps}
+    return [Variant(f"{name}: {label}", over(steps[name]) + extra, a.ranks, case=case, group=name,
+                    cells={"case_name": name, "config": label})
+            for name, (case, over) in CASES.items() if not a.smoke or name == "slosh"
+            for k, (label, extra) in enumerate(CONFIGS[:2] if a.smoke else CONFIGS)
+            if name != "wave_153k" or k in BIG_CONFIGS]
 
+
+def per_step(phase, header):
+    return Column(header, lambda s: 1e3 * s["phase_seconds"][phase] / max(s["steps"], 1), "{:.2f}")
+
+
+def dp(r, ref):
+    """max |p - p_ref| / rho g h against the first configuration's run, h = 0.3 m."""
+    return float(np.abs(r["_p"] - ref["_p"]).max() / (1000 * 9.81 * 0.3)) if len(r["_p"]) == len(ref["_p"]) \
+        else float("nan")
+
+
+STUDY = Study(
+    name="solvers", doc=__doc__, case=None, variants=variants, measure=final_pressure, lead=False, phases=False,
+    title=lambda a, runs: "",
+    options=[(("--ranks",), dict(type=int, default=2)), (("--steps",), dict(type=int, default=400)),
+             (("--big-steps",), dict(type=int, default=15)),
+             (("--smoke",), dict(action="store_true", help="20 slosh steps, 2 configurations, no big case (CI)"))],
+    columns=[Column("case", lambda s: f"{s['_v']['case_name']} ({s['n_fluid'] + s['n_wall']} particles, "
+                                      f"{s['steps']} steps)"),
+             Column("configuration", lambda s: s["_v"]["config"] + ("" if s["status"] == "ok" else
+                                                                     f" ({s['status'][:30]})")),
+             Column("PPE its", lambda s: s["ppe_iterations_mean"], "{:.1f}"),
+             per_step("ppe_solve", "PPE set-up+solve [ms/step]"), per_step("ppe_assembly", "assembly [ms/step]"),
+             Column("step [ms]", lambda s: 1e3 * s["seconds_per_step"], "{:.1f}"),
+             Column("PC set-ups", lambda s: s.get("ppe_setups")), against_first(dp, "max \\|Δp\\| / ρgh")])
+main = STUDY.main
 
 if __name__ == "__main__":
     main()
