@@ -21,20 +21,18 @@ for ``--steps-time`` seconds (the column starts to fall; about 3 steps of 10 ms)
 Writes ``OUT/scale_3d.md`` and ``.json``.  Heavy: about 15 minutes, with nothing else running.
 """
 
-import argparse
 import glob
 import os
 import statistics
 import sys
-import tempfile
 import xml.etree.ElementTree as ET
 
-from sph_petsc.run.runner import run_case
+from bench.common import phase_table
+from bench.study import PARTICLES, Column, Study, Variant, cell, public
+from sph_petsc.post.analysis import median_shares
 
-from bench.common import ROOT, phase_table, write_results
-from sph_petsc.post.analysis import median_run, median_shares
-
-CASE = "dam_break_3d.yaml"
+SHARES = {"ppe_solve": "PPE solve", "ppe_assembly": "assembly", "operators": "operators", "neighbours": "neighbours",
+          "halo": "halo"}
 
 
 def overrides(dx, t_end, snapshots=False):
@@ -42,83 +40,66 @@ def overrides(dx, t_end, snapshots=False):
             "time.output_interval=0.01", "probes.interval=0.01"]
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--steps-time", type=float, default=0.03)
-    ap.add_argument("--spacings", type=float, nargs=2, default=[0.04, 0.015])
-    ap.add_argument("--million", type=float, default=0.009)
-    ap.add_argument("--skip-million", action="store_true")
-    ap.add_argument("--name", default="scale_3d", help="result file name in --out")
-    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
-    runs = {(dx, r): [] for dx in args.spacings for r in (1, 2)}
-    raw = {"command": " ".join(["bench/scale_3d.py"] + sys.argv[1:])}
-    with tempfile.TemporaryDirectory() as tmp:
-        for k in range(args.repeat):
-            for dx in args.spacings:
-                for r in (1, 2):
-                    s = run_case(CASE, os.path.join(tmp, f"d{dx}_{r}_{k}"), overrides(dx, args.steps_time), r)
-                    if s.get("status") != "ok":
-                        sys.exit(f"scale_3d: dx {dx} on {r} rank(s) failed: {s.get('status')}")
-                    runs[(dx, r)].append(s)
-                    print(f"dx {dx} {r} rank(s): {s['seconds_per_step']:.3f} s/step", flush=True)
-        rows = ["| dx [m] | particles | ranks | s/step (median) | speed-up 1 -> 2 | PPE solve % | assembly % | "
-                "operators % | neighbours % | halo % | peak memory [MB] |", "|" + "---|" * 11]
-        raw["runs"] = []
-        for dx in args.spacings:
-            base = None
-            for r in (1, 2):
-                ss = runs[(dx, r)]
-                sps = statistics.median(s["seconds_per_step"] for s in ss)
-                base = base or sps
-                n = ss[0]["n_fluid"] + ss[0]["n_wall"]
-                share = median_shares(ss, ("ppe_solve", "ppe_assembly", "operators", "neighbours", "halo"))
-                peak = statistics.median(s["peak_memory_bytes"] for s in ss)
-                raw["runs"].append({"dx": dx, "particles": n, "ranks": r, "seconds_per_step": sps,
-                                    "speedup": base / sps, "shares": share, "peak_bytes": peak,
-                                    "all_seconds_per_step": [s["seconds_per_step"] for s in ss]})
-                rows.append(f"| {dx} | {n} | {r} | {sps:.3f} | {base / sps:.2f} | "
-                            + " | ".join(f"{share[p]:.0f}" for p in share) + f" | {peak / 2 ** 20:.0f} |")
-        lines = []
-        for r in (1, 2):
-            a, b = [x for x in raw["runs"] if x["ranks"] == r]
-            slope = (b["peak_bytes"] - a["peak_bytes"]) / (b["particles"] - a["particles"])
-            raw[f"bytes_per_particle_{r}"] = slope
-            lines.append(f"* peak memory per particle on {r} rank(s) (slope between the two spacings): {slope:.0f} bytes")
-        text = "\n".join(rows) + "\n\n" + "\n".join(lines)
-        text += "\n\n" + phase_table([(f"dx {dx}, {r} rank(s)", median_run(runs[(dx, r)]))
-                                        for dx in args.spacings for r in (1, 2)])
+def files(out, args):
+    """The million run's snapshots: their number and bytes, and the grids of their XDMF index."""
+    snaps = sorted(glob.glob(os.path.join(out, "snapshots", "snap_*.h5")))
+    xdmf = os.path.join(out, "snapshots", "snapshots.xdmf")
+    grids = len(ET.parse(xdmf).getroot().findall(".//Grid[@GridType='Uniform']")) if os.path.exists(xdmf) else 0
+    return {"snapshots": len(snaps), "xdmf_grids": grids, "snapshot_bytes": sum(os.path.getsize(f) for f in snaps)}
 
-        if not args.skip_million:
-            out = os.path.join(tmp, "million")
-            s = run_case(CASE, out, overrides(args.million, 0.02, snapshots=True), 2)
-            n = s["n_fluid"] + s["n_wall"]
-            startup = s["total_seconds"] - s["wall_seconds"]
-            snaps = sorted(glob.glob(os.path.join(out, "snapshots", "snap_*.h5")))
-            xdmf = os.path.join(out, "snapshots", "snapshots.xdmf")
-            grids = len(ET.parse(xdmf).getroot().findall(".//Grid[@GridType='Uniform']")) if os.path.exists(xdmf) else 0
-            per = (s["peak_memory_bytes"] - s["startup_memory_bytes"]) / n
-            m = {"dx": args.million, "particles": n, "n_fluid": s["n_fluid"], "status": s["status"],
-                 "steps": s["steps"], "seconds_per_step": s["seconds_per_step"], "startup_seconds": startup,
-                 "startup_in_steps": startup / s["seconds_per_step"], "bytes_per_particle": per,
-                 "peak_memory_bytes": s["peak_memory_bytes"], "snapshots": len(snaps), "xdmf_grids": grids,
-                 "snapshot_bytes": sum(os.path.getsize(f) for f in snaps), "phase_seconds": s["phase_seconds"],
-                 "ppe_iterations_mean": s["ppe_iterations_mean"], "max_rank_share": s.get("max_rank_share")}
-            raw["million"] = m
-            text += (f"\n\n**A million particles**: dx = {args.million} m, {n} particles ({s['n_fluid']} fluid) on 2 ranks, "
-                     f"{s['steps']} steps ({s['status']}): {s['seconds_per_step']:.1f} s per step "
-                     f"(PPE {s['ppe_iterations_mean']:.1f} CG iterations), start-up {startup:.1f} s "
-                     f"= {startup / s['seconds_per_step']:.1f} steps, {per:.0f} bytes per particle "
-                     f"(peak {s['peak_memory_bytes'] / 2 ** 30:.2f} GiB over both ranks), "
-                     f"{len(snaps)} parallel HDF5 snapshots ({m['snapshot_bytes'] / 2 ** 20:.0f} MiB) indexed by an "
-                     f"XDMF of {grids} grids.")
-            if m["max_rank_share"]:
-                text += f" The most particles one rank held: {100 * m['max_rank_share']:.0f} % of the case."
-            text += "\n\n" + phase_table([(f"dx {args.million}, 2 ranks", s)])
-    write_results(args.out, args.name, f"    .venv/bin/python {raw['command']}\n\n" + text, raw)
 
+def variants(a):
+    out = [Variant(f"dx {dx}, {r} rank(s)", overrides(dx, a.steps_time), r, group=dx, cells={"dx": dx, "ranks": r})
+           for dx in a.spacings for r in (1, 2)]
+    return out + ([] if a.skip_million else [Variant("million", overrides(a.million, 0.02, snapshots=True), 2,
+                                                     measure=files, once=True, cells={"million": True})])
+
+
+def sps(s):
+    return statistics.median(r["seconds_per_step"] for r in s["_repeats"])
+
+
+def peak(s):
+    return statistics.median(r["peak_memory_bytes"] for r in s["_repeats"])
+
+
+def footer(medians, args):
+    ladder = [m for m in medians.values() if m and "million" not in m["_v"]]
+    lines = []
+    for r in (1, 2):
+        a, b = [m for m in ladder if m["_v"]["ranks"] == r][:2]
+        slope = (peak(b) - peak(a)) / (b["n_fluid"] + b["n_wall"] - a["n_fluid"] - a["n_wall"])
+        lines.append(f"* peak memory per particle on {r} rank(s) (slope between the two spacings): {slope:.0f} bytes")
+    lines += ["", phase_table([(m["_v"]["label"], public(m)) for m in ladder])]
+    s = medians.get("million")
+    if s:
+        n, startup = s["n_fluid"] + s["n_wall"], s["total_seconds"] - s["wall_seconds"]
+        per = (s["peak_memory_bytes"] - s["startup_memory_bytes"]) / n
+        text = (f"**A million particles**: dx = {args.million} m, {n} particles ({s['n_fluid']} fluid) on 2 ranks, "
+                f"{s['steps']} steps ({s['status']}): {s['seconds_per_step']:.1f} s per step "
+                f"(PPE {s['ppe_iterations_mean']:.1f} CG iterations), start-up {startup:.1f} s "
+                f"= {startup / s['seconds_per_step']:.1f} steps, {per:.0f} bytes per particle "
+                f"(peak {s['peak_memory_bytes'] / 2 ** 30:.2f} GiB over both ranks), "
+                f"{s['snapshots']} parallel HDF5 snapshots ({s['snapshot_bytes'] / 2 ** 20:.0f} MiB) indexed by an "
+                f"XDMF of {s['xdmf_grids']} grids.")
+        if s.get("max_rank_share"):
+            text += f" The most particles one rank held: {100 * s['max_rank_share']:.0f} % of the case."
+        lines += ["", text, "", phase_table([(f"dx {args.million}, 2 ranks", public(s))])]
+    return lines
+
+
+STUDY = Study(
+    name="scale_3d", doc=__doc__, case="dam_break_3d.yaml", variants=variants, repeats=3, lead=False, phases=False,
+    rows=lambda s: [] if "million" in s["_v"] else [s], footer=footer, footer_all=False,
+    title=lambda a, runs: "    .venv/bin/python " + " ".join(["-m bench scale_3d"] + sys.argv[1:]),
+    options=[(("--steps-time",), dict(type=float, default=0.03)),
+             (("--spacings",), dict(type=float, nargs=2, default=[0.04, 0.015])),
+             (("--million",), dict(type=float, default=0.009)), (("--skip-million",), dict(action="store_true"))],
+    columns=[cell("dx", "dx [m]"), PARTICLES, cell("ranks"), Column("s/step (median)", sps, "{:.3f}"),
+             Column("speed-up 1 -> 2", lambda r, g, k: sps(g[0]) / sps(r), "{:.2f}", cross=True)]
+    + [Column(f"{h} %", (lambda p: lambda s: median_shares(s["_repeats"], (p,))[p])(p), "{:.0f}") for p, h in SHARES.items()]
+    + [Column("peak memory [MB]", lambda s: peak(s) / 2 ** 20, "{:.0f}")])
+main = STUDY.main
 
 if __name__ == "__main__":
     main()
