@@ -24,10 +24,10 @@ other, never at once.  The measure is wall time per simulated second of the time
 (our ``wall_seconds``: after start-up and JIT warm-up; the peer's: from its first time step
 to its last, which leaves out its scene set-up and the volume maps that it builds lazily
 inside ``runSimulation``, 42 s for the 2D scene at 5 mm), and the ratio ours / peer.  Prints a markdown table and
-writes ``OUT/peers.md`` and ``OUT/peers.json``.
+writes ``OUT/peers.md`` and ``OUT/peers.json``.  The peer runs in the measure of our run of the
+scene, right after it (the study's jobs stay one at a time).
 """
 
-import argparse
 import json
 import math
 import os
@@ -37,14 +37,12 @@ import tempfile
 
 import numpy as np
 
-from sph_petsc.run.runner import run_case
-
-from bench.common import ROOT, phase_table, write_results
-
 from bench.accuracy import DATA
-from sph_petsc.post.analysis import record_error, reference_points
-from sph_petsc.core.particles import FLUID
+from bench.common import phase_table
+from bench.study import Column, Study, Variant, cell, key, public
 from sph_petsc.config.case import load_case
+from sph_petsc.post.analysis import front_record, record_error, reference_points, summary
+from sph_petsc.run.runner import CASES
 from sph_petsc.sph.probes import surge_front
 
 PEER = "pysplishsplash==2.19.0"
@@ -187,77 +185,64 @@ def run_peer(case, t_end, every, tmp):
     return r
 
 
-def run_ours(case_file, overrides, ranks, tmp, dx):
-    from sph_petsc.io.output import read_snapshot
-    import glob
-    out = os.path.join(tmp, "ours")
-    s = run_case(case_file, out, overrides, ranks)
-    if s["status"].startswith("aborted"):
-        return {"status": s["status"]}
-    ts, fronts = [], []
-    for f in sorted(glob.glob(os.path.join(out, "snapshots", "snap_*.h5"))):
-        d = read_snapshot(f)
-        ts.append(float(d["time"]))
-        fronts.append(surge_front(d["position"][d["kind"] == FLUID], dx))
-    return {"status": s["status"], "wall_seconds": s["wall_seconds"], "t_final": s["t_final"], "steps": s["steps"],
-            "n_fluid": s["n_fluid"], "dt_mean": s.get("dt_mean"), "front_t": ts, "fronts": fronts,
-            "phase_seconds": s.get("phase_seconds", {}), "version": s.get("version")}
+SCENES = {   # case file, simulated time, overrides, front sampling interval
+    "2d": ("dam_break_2d.yaml", lambda a: a.t2d, lambda a: [f"particles.spacing={a.dx2d}", f"time.t_end={a.t2d}",
+                                                            "time.output_interval=0.005"], 0.005),
+    "3d": ("dam_break_3d.yaml", lambda a: a.t3d, lambda a: [f"time.t_end={a.t3d}", "time.output_interval=0",
+                                                            "output.snapshots=false"], 0.0),
+}
 
 
-def front_error(ts, fronts, a=0.1, g=9.81):
-    """RMS of Z - Z_exp against Martin & Moyce's points (a front record in seconds and metres)."""
-    return record_error(*reference_points(DATA), np.array(ts) * math.sqrt(2 * g / a), np.array(fronts) / a)
+def against_peer(scene):
+    """Ours (the run just made): its wall time per simulated second and front error; then the
+    peer on the same scene, one code after the other (:func:`run_peer`)."""
+    case_file, t_end, over, every = SCENES[scene]
 
-
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenes", nargs="+", default=["2d", "3d"], choices=["2d", "3d"])
-    ap.add_argument("--dx2d", type=float, default=0.005)
-    ap.add_argument("--t2d", type=float, default=0.25)
-    ap.add_argument("--t3d", type=float, default=0.6)
-    ap.add_argument("--ranks", type=int, default=2)
-    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
-    args = ap.parse_args()
-    rows, raw = [], {}
-    for scene in args.scenes:
+    def measure(run_dir, args):
+        case = load_case(os.path.join(CASES, case_file), over(args))
+        ours = {"wall_per_sim_second": summary(run_dir)["wall_seconds"] / summary(run_dir)["t_final"]}
         if scene == "2d":
-            case_file, t_end, every = os.path.join(ROOT, "cases", "dam_break_2d.yaml"), args.t2d, 0.005
-            ov = [f"particles.spacing={args.dx2d}", f"time.t_end={t_end}", f"time.output_interval={every}"]
-        else:
-            case_file, t_end, every = os.path.join(ROOT, "cases", "dam_break_3d.yaml"), args.t3d, 0.0
-            ov = [f"time.t_end={t_end}", "time.output_interval=0", "output.snapshots=false"]
-        case = load_case(case_file, ov)
-        dx = case.particles.spacing
+            ours["front_rms"] = record_error(*reference_points(DATA), *front_record(run_dir, case.particles.spacing, 0.1, 9.81))
         with tempfile.TemporaryDirectory() as tmp:
-            ours = run_ours(case_file, ov, args.ranks, tmp, dx)
-        with tempfile.TemporaryDirectory() as tmp:
-            peer = run_peer(case, t_end, every, tmp)
-        res = {"ours": ours, "peer": peer}
-        for who, r in res.items():
-            if r["status"] == "ok" and r.get("t_final"):
-                # the peer's time loop is timed from its first step to its last (its volume
-                # maps, built lazily before the first step, are set-up, like our warm-up)
-                r["wall_per_sim_second"] = r["wall_seconds"] / r.get("sim_span", r["t_final"])
-                if scene == "2d" and r["fronts"]:
-                    r["front_rms"] = front_error(r["front_t"], r["fronts"])
-        ratio = ours.get("wall_per_sim_second", float("nan")) / peer.get("wall_per_sim_second", float("nan")) \
-            if peer.get("wall_per_sim_second") else float("nan")
-        raw[scene] = dict(res, ratio=ratio, t_end=t_end, dx=dx)
-        fmt = lambda v, f: (f % v) if isinstance(v, (int, float)) and v == v else "-"
-        rows.append(f"| {scene} | {dx} | {t_end} | {ours.get('n_fluid', '-')} / {peer.get('n_fluid', '-')} | "
-                    f"{ours['status'][:40]} / {peer['status'][:40]} | {fmt(ours.get('steps'), '%d')} / "
-                    f"{fmt(peer.get('steps'), '%d')} | {fmt(ours.get('wall_per_sim_second'), '%.1f')} / "
-                    f"{fmt(peer.get('wall_per_sim_second'), '%.1f')} | {fmt(ratio, '%.1f')} | "
-                    f"{fmt(ours.get('front_rms'), '%.3f')} / {fmt(peer.get('front_rms'), '%.3f')} |")
-    table = "\n".join([
-        "| scene | dx [m] | simulated [s] | fluid particles (ours / DFSPH) | status | steps | "
-        "wall s per simulated s | ratio ours/DFSPH | front RMS in Z (ours / DFSPH) |",
-        "|---|---|---|---|---|---|---|---|---|"] + rows)
-    version = next((r["ours"].get("version") for r in raw.values() if r["ours"].get("version")), "?")
-    table = f"sph_petsc {version}, 2 ranks, against SPlisHSPlasH DFSPH (2 OpenMP threads):\n\n" + table + \
-        "\n\nOurs, " + phase_table([(scene, r["ours"]) for scene, r in raw.items()])
-    write_results(args.out, "peers", table, raw)
+            peer = run_peer(case, t_end(args), every, tmp)
+        if peer["status"] == "ok" and peer.get("t_final"):
+            # the peer's time loop is timed from its first step to its last (its volume
+            # maps, built lazily before the first step, are set-up, like our warm-up)
+            peer["wall_per_sim_second"] = peer["wall_seconds"] / peer.get("sim_span", peer["t_final"])
+            if scene == "2d" and peer["fronts"]:
+                peer["front_rms"] = record_error(*reference_points(DATA), np.array(peer["front_t"]) * math.sqrt(2 * 9.81 / 0.1),
+                                                 np.array(peer["fronts"]) / 0.1)
+        return dict(ours, peer=peer, ratio=ours["wall_per_sim_second"] / peer.get("wall_per_sim_second", float("nan")),
+                    dx=case.particles.spacing, t_end=t_end(args))
+    return measure
 
+
+def show(v, fmt):
+    return fmt % v if isinstance(v, (int, float)) and v == v else "-"
+
+
+def both(header, name, fmt):
+    """Ours / the peer's ``name``."""
+    return Column(header, lambda s: f"{show(s.get(name), fmt)} / {show(s['peer'].get(name), fmt)}")
+
+
+STUDY = Study(
+    name="peers", doc=__doc__, case=None, lead=False, phases=False,
+    variants=lambda a: [Variant(sc, SCENES[sc][2](a), a.ranks, case=SCENES[sc][0], measure=against_peer(sc))
+                        for sc in a.scenes],
+    options=[(("--scenes",), dict(nargs="+", default=["2d", "3d"], choices=list(SCENES))),
+             (("--dx2d",), dict(type=float, default=0.005)), (("--t2d",), dict(type=float, default=0.25)),
+             (("--t3d",), dict(type=float, default=0.6)), (("--ranks",), dict(type=int, default=2))],
+    title=lambda a, runs: f"sph_petsc {next((s[0].get('version') for s in runs.values() if s[0].get('version')), '?')}, "
+                          "2 ranks, against SPlisHSPlasH DFSPH (2 OpenMP threads):",
+    footer=lambda m, a: ["Ours, " + phase_table([(sc, s and public(s)) for sc, s in m.items()])], footer_all=False,
+    columns=[cell("label", "scene"), key("dx", "dx [m]"), key("t_end", "simulated [s]"),
+             Column("fluid particles (ours / DFSPH)", lambda s: f"{s['n_fluid']} / {s.get('peer', {}).get('n_fluid', '-')}"),
+             Column("status", lambda s: f"{s['status'][:40]} / {s.get('peer', {}).get('status', 'not run')[:40]}"),
+             both("steps", "steps", "%d"), both("wall s per simulated s", "wall_per_sim_second", "%.1f"),
+             Column("ratio ours/DFSPH", lambda s: show(s["ratio"], "%.1f")),
+             both("front RMS in Z (ours / DFSPH)", "front_rms", "%.3f")])
+main = STUDY.main
 
 if __name__ == "__main__":
     main()
