@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from sph_petsc.run.runner import mpi_env, mpirun
+from sph_petsc.run.runner import mpi_env, mpirun, start
 from bench.common import ROOT
 
 
@@ -37,14 +37,9 @@ def laplacian_rows(m, lo, hi):
 
 
 def worker(sizes, repeat):
-    import petsc4py
-
-    petsc4py.init([])
-    from mpi4py import MPI
-
     from sph_petsc.parallel.ppe import PPESolver
 
-    comm = MPI.COMM_WORLD
+    comm = start()
     out = []
     for m in sizes:
         n = m * m

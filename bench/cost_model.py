@@ -36,7 +36,7 @@ import subprocess
 import tempfile
 import time
 
-from sph_petsc.run.runner import mpi_env, mpirun
+from sph_petsc.run.runner import mpi_env, mpirun, start
 from bench.common import ROOT
 
 PASSES = 5
@@ -57,9 +57,7 @@ def _median_time(f, repeat=7, inner=5):
 
 def worker(case_name, t0, steps, out):
     import numpy as np
-    import petsc4py
-
-    petsc4py.init(["cost_model", "-no_signal_handler"] if os.environ.get("COST_DEBUG") else [])
+    comm = start(["-no_signal_handler"] if os.environ.get("COST_DEBUG") else [])
     from mpi4py import MPI
     from numba import njit
     from petsc4py import PETSc
@@ -68,7 +66,6 @@ def worker(case_name, t0, steps, out):
     from sph_petsc.run.simulation import Simulation
     from sph_petsc.core.timing import PHASES
 
-    comm = MPI.COMM_WORLD
     case = load_case(os.path.join(ROOT, "cases", f"{case_name}.yaml"),
                      ["output.snapshots=false", f"time.t_end={t0 + 1.0}"])
     sim = Simulation(case, comm, os.path.join(out, "run"), quiet=True)

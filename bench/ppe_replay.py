@@ -38,7 +38,7 @@ import time
 
 import numpy as np
 
-from sph_petsc.run.runner import mpi_env, mpirun
+from sph_petsc.run.runner import mpi_env, mpirun, start
 
 from bench.common import ROOT, write_results
 
@@ -96,15 +96,10 @@ def merged_rows(diag, offdiag, first):
 def record(tmp, t0, n_systems, case_name="slosh", dt=None, extra=()):
     """Run the case to t0 (fixed step: the case's, or ``dt``) and save the next n_systems
     PPE systems (per rank)."""
-    import petsc4py
-
-    petsc4py.init([])
-    from mpi4py import MPI
-
     from sph_petsc.config.case import load_case
     from sph_petsc.run.simulation import Simulation
 
-    comm = MPI.COMM_WORLD
+    comm = start()
     case = load_case(os.path.join(ROOT, "cases", f"{case_name}.yaml"),
                      ["output.snapshots=false"] + ([f"time.dt={dt}"] if dt else []) + list(extra))
     sim = Simulation(case, comm, os.path.join(tmp, "run"), quiet=True)
@@ -176,14 +171,14 @@ def replay(tmp, t0, n_systems, repeat, configs=CONFIGS, reuse=10):
             solver = PPESolver(comm, 1e-8, 500, cfg, cfg.pop("_reuse", reuse))
             its, err = [], 0.0
             comm.Barrier()
-            start = time.perf_counter()
+            t_start = time.perf_counter()
             for s in data:
                 solver.assemble(s["indptr"], s["cols"], s["vals"])
                 sol, it = solver.solve(s["rhs"])
                 its.append(it)
                 err = max(err, float(np.abs(sol - s["ref"])[s["strong"]].max(initial=0.0)))
             comm.Barrier()
-            elapsed = time.perf_counter() - start
+            elapsed = time.perf_counter() - t_start
             results[name].append({"ms": 1e3 * elapsed / n_systems, "its": float(np.mean(its)),
                                   "setups": solver.setups, "err": comm.allreduce(err, op=MPI.MAX)})
             solver.destroy()
