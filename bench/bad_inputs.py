@@ -13,10 +13,10 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 from bench.common import ROOT
+from sph_petsc.run.runner import run_cli
 
 CASE = os.path.join(ROOT, "cases", "hydrostatic.yaml")
 
@@ -127,12 +127,9 @@ ARGS = [
 
 
 def judge(ranks, args, out):
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1")
-    cmd = ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, "-m", "sph_petsc"] + args
     if "--resume" not in args and args:
-        cmd += ["--out", out]
-    r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+        args = args + ["--out", out]
+    r = run_cli(args, ranks, timeout=300)
     ours = [ln for ln in r.stderr.splitlines() if ln.startswith("sph-petsc:")]
     clean = "Traceback" not in r.stderr and "PETSc Error" not in r.stderr
     left = os.path.exists(out)
