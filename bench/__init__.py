@@ -4,5 +4,6 @@
 
 Each NAME is a module here with a ``main()`` that prints its table and writes it to
 ``bench/results/``.  They start runs through :mod:`sph_petsc.run.runner` and measure them with
-:mod:`sph_petsc.post.analysis`; :mod:`bench.common` holds the table helpers.
+:mod:`sph_petsc.post.analysis`; :mod:`bench.study` declares studies (variants, ladders,
+columns, cross-run metrics) and :mod:`bench.common` holds the table helpers.
 """
