@@ -11,14 +11,13 @@ proportional to the rows.  Prints a markdown table.
 """
 
 import argparse
-import subprocess
 import sys
 import time
 
 import numpy as np
 
-from sph_petsc.run.runner import mpi_env, mpirun, start
-from bench.common import ROOT
+from bench.common import parser, run_worker
+from sph_petsc.run.runner import start
 
 
 def laplacian_rows(m, lo, hi):
@@ -73,7 +72,7 @@ def worker(sizes, repeat):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__, out=None)
     ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--sizes", type=int, nargs="+", default=[20, 40, 56, 80, 160])
     ap.add_argument("--repeat", type=int, default=6)
@@ -85,8 +84,7 @@ def main():
     print("|---|---|---|---|---|---|")
     sys.stdout.flush()
     for r in args.ranks:
-        subprocess.run(mpirun(r, "-m", "bench.amg_cost", "--worker", "--repeat", str(args.repeat),
-                              "--sizes", *[str(m) for m in args.sizes]), env=mpi_env(), cwd=ROOT, check=True)
+        run_worker("bench.amg_cost", r, "--worker", "--repeat", str(args.repeat), "--sizes", *map(str, args.sizes))
 
 
 if __name__ == "__main__":

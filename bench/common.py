@@ -2,8 +2,11 @@
 and writing a result table.  Runs are started through :mod:`sph_petsc.run.runner` and
 measured with :mod:`sph_petsc.post.analysis` (median run, phase rows and shares)."""
 
+import argparse
 import json
 import os
+import subprocess
+import sys
 
 from sph_petsc.post.analysis import phase_row
 from sph_petsc.core.timing import PHASES
@@ -27,9 +30,28 @@ def phase_table(runs):
     return "\n".join(lines)
 
 
+def parser(doc, out=RESULTS):
+    """The command line of a bench program: ``python -m bench NAME``, its docstring as help,
+    and ``--out`` (default ``out``; None: no such option)."""
+    ap = argparse.ArgumentParser(prog=f"python -m bench {os.path.basename(sys.argv[0]).split()[-1].removesuffix('.py')}",
+                                 description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    if out is not None:
+        ap.add_argument("--out", default=out, help="where the results go (default %(default)s)")
+    return ap
+
+
+def run_worker(module, ranks, *args):
+    """``python -m MODULE ARGS`` as an mpirun job of ``ranks`` ranks (a bench's worker, which
+    starts its ranks with :func:`sph_petsc.run.runner.start`); raises on a failure."""
+    from sph_petsc.run.runner import mpi_env, mpirun
+
+    subprocess.run(mpirun(ranks, "-m", module, *args), env=mpi_env(), cwd=ROOT, check=True)
+
+
 def write_results(out_dir, name, table, raw):
     """Print the markdown table and write it to OUT/NAME.md, the raw numbers to OUT/NAME.json."""
     print(table)
+    os.makedirs(out_dir, exist_ok=True)
     with open(os.path.join(out_dir, f"{name}.md"), "w") as fh:
         fh.write(table + "\n")
     with open(os.path.join(out_dir, f"{name}.json"), "w") as fh:

@@ -29,15 +29,13 @@ The ratio now / bound says what is left to win in each phase, at this iteration 
 Prints a markdown table; writes ``OUT/cost_model_<case>.md`` and ``.json``.
 """
 
-import argparse
 import json
 import os
-import subprocess
 import tempfile
 import time
 
-from sph_petsc.run.runner import mpi_env, mpirun, start
-from bench.common import ROOT
+from bench.common import ROOT, parser, run_worker, write_results
+from sph_petsc.run.runner import start
 
 PASSES = 5
 EXCHANGES = 5
@@ -239,30 +237,23 @@ def table(res):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--case", default="slosh")
     ap.add_argument("--ranks", type=int, default=2)
     ap.add_argument("--t0", type=float, default=1.0)
     ap.add_argument("--steps", type=int, default=500)
-    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
     ap.add_argument("--worker", metavar="TMP")
     args = ap.parse_args()
     if args.worker:
         return worker(args.case, args.t0, args.steps, args.worker)
     with tempfile.TemporaryDirectory() as tmp:
-        subprocess.run(mpirun(args.ranks, "-m", "bench.cost_model", "--case", args.case, "--t0", str(args.t0),
-                              "--steps", str(args.steps), "--worker", tmp), env=mpi_env(), cwd=ROOT, check=True)
+        run_worker("bench.cost_model", args.ranks, "--case", args.case, "--t0", str(args.t0), "--steps", str(args.steps),
+                   "--worker", tmp)
         with open(os.path.join(tmp, "cost.json")) as fh:
             res = json.load(fh)
     from sph_petsc import version
 
-    text = f"sph_petsc {version()}: " + table(res)
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, f"cost_model_{args.case}.md"), "w") as fh:
-        fh.write(text + "\n")
-    with open(os.path.join(args.out, f"cost_model_{args.case}.json"), "w") as fh:
-        json.dump(res, fh, indent=1)
-    print(text)
+    write_results(args.out, f"cost_model_{args.case}", f"sph_petsc {version()}: " + table(res), res)
 
 
 if __name__ == "__main__":

@@ -20,15 +20,15 @@ The CI runs the in-process part on 200 inputs drawn by Hypothesis
 (``tests/test_fuzz.py``); this script is the long run.  Writes OUT/fuzz.md and .json.
 """
 
-import argparse
 import collections
 import os
+import random
 import shutil
 import subprocess
 import tempfile
 import time
 
-from bench.common import RESULTS, write_results
+from bench.common import parser, write_results
 from sph_petsc.run.runner import run_cli, start
 from sph_petsc.tools.fuzz import write_input, check_in_process, mutate
 
@@ -58,12 +58,10 @@ def check_cli(data, sets, tmp, files=None):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m bench fuzz", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--inputs", type=int, default=10000)
     ap.add_argument("--cli", type=int, default=200, help="of them, this many through mpirun as well")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--out", default=RESULTS)
     args = ap.parse_args(argv)
     start()
     rng = random.Random(args.seed)
@@ -96,7 +94,6 @@ def main(argv=None):
         lines += ["", "First input of each failure class:", ""]
         for v, (label, sets, head) in examples.items():
             lines.append(f"* {v}: {label}, --set {sets}: `{head[:120]!r}`")
-    os.makedirs(args.out, exist_ok=True)
     write_results(args.out, "fuzz", "\n".join(lines), {"inputs": args.inputs, "in_process": dict(counts),
                                                        "cli": dict(cli), "kinds": dict(kinds), "seconds": seconds})
     return 0 if counts["clean"] == args.inputs and cli["clean"] == args.cli else 1

@@ -14,12 +14,12 @@ scale (collision impulses, shifting, flickering surface flags) shows up directly
 into those next to a solid, the free-surface layer and the bulk, and plots it.
 """
 
-import argparse
 import glob
 import os
 
 import numpy as np
 
+from bench.common import parser
 from sph_petsc.sph import operators as op
 from sph_petsc.post.analysis import hydrostatic_rms, velocity_deviation, velocity_noise
 from sph_petsc.sph.boundary import full_lattice_density
@@ -66,7 +66,7 @@ def noise_map(d, h, alpha, vol, out_png, min_neighbours=14):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__, out=None)
     ap.add_argument("run")
     ap.add_argument("--times", type=float, nargs="+", default=[1, 3, 5, 7, 10, 20])
     ap.add_argument("--map", type=float, metavar="T",

@@ -31,16 +31,14 @@ is the least determined by any solver).  Writes ``OUT/ppe_replay.md`` and ``.jso
 import argparse
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
 
 import numpy as np
 
-from sph_petsc.run.runner import mpi_env, mpirun, start
-
-from bench.common import ROOT, write_results
+from bench.common import ROOT, parser, run_worker, write_results
+from sph_petsc.run.runner import start
 
 H = "pc_hypre_boomeramg_"
 PMIS = {H + "coarsen_type": "PMIS", H + "interp_type": "ext+i", H + "P_max": 4}
@@ -200,12 +198,11 @@ def worker(args):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--ranks", type=int, default=2)
     ap.add_argument("--at", type=float, nargs="+", default=[2.0, 12.0])
     ap.add_argument("--systems", type=int, default=30)
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
     ap.add_argument("--case", default="slosh", help="a case of cases/, by name")
     ap.add_argument("--dt", type=float, help="fixed step of the recording run (for cases with dt: auto)")
     ap.add_argument("--reuse", type=int, default=10, help="preconditioner reuse of the replay (steps)")
@@ -217,14 +214,8 @@ def main():
     args = ap.parse_args()
     if args.worker:
         return worker(args)
-    os.makedirs(args.out, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = mpirun(args.ranks, "-m", "bench.ppe_replay", "--worker", "--tmp", tmp, "--systems", str(args.systems),
-                     "--repeat", str(args.repeat), "--case", args.case, "--reuse", str(args.reuse),
-                     "--configs", args.configs, *(["--dt", str(args.dt)] if args.dt else []),
-                     *[a for r in args.record_set for a in ("--record-set", r)],
-                     "--at", *[str(t) for t in args.at])
-        subprocess.run(cmd, env=mpi_env(), cwd=ROOT, check=True)
+        run_worker("bench.ppe_replay", args.ranks, *sys.argv[1:], "--worker", "--tmp", tmp)   # the same command line
         with open(os.path.join(tmp, "replay.json")) as fh:
             res = json.load(fh)
     rows = [f"{args.case}.yaml PPE systems replayed on {args.ranks} ranks: {args.systems} consecutive steps from each "

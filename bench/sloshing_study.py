@@ -32,7 +32,6 @@ the per-cycle peak rise with the ensemble spread shaded (``compare_ensembles.png
 for each configuration, the seed-style snapshots (``<config>/snapshots_*.png``).
 """
 
-import argparse
 import json
 import os
 import subprocess
@@ -42,7 +41,7 @@ import numpy as np
 
 from sph_petsc.run.runner import mpi_env, mpirun, run_case
 
-from bench.common import ROOT, write_results
+from bench.common import ROOT, parser, write_results
 from sph_petsc.post.analysis import cycle_peaks, ensemble, ordering, wall_rises
 
 SEED_PERIOD = 1.1363
@@ -131,16 +130,14 @@ def figures(runs, periods, stats, fig_dir):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--jobs", type=int, default=2, help="runs at once, one rank each")
     ap.add_argument("--runs", default=os.path.join(ROOT, "runs", "study"))
-    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
     ap.add_argument("--figures", default=os.path.join(ROOT, "docs", "figures", "study"))
     ap.add_argument("--only", nargs="+", choices=list(CONFIGS), help="run these configurations only")
     ap.add_argument("--analyse-only", action="store_true", help="do not start runs; analyse the finished ones")
     args = ap.parse_args()
     runs = os.path.abspath(args.runs)
-    os.makedirs(args.out, exist_ok=True)
     configs = args.only or list(CONFIGS)
     geoms = sorted({CONFIGS[c][0] for c in configs}, key=list(GEOMETRIES).index)
 

@@ -20,7 +20,6 @@ n_fluid_final + n_spilled) and the fluid's kernel-sum volume
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import random
@@ -29,7 +28,7 @@ import subprocess
 import tempfile
 import time
 
-from bench.common import ROOT, write_results
+from bench.common import ROOT, parser, write_results
 from sph_petsc.post.analysis import kernel_volume
 from sph_petsc.io.checkpoint import Checkpoint, latest
 from sph_petsc.run.runner import mpi_env, run_cli
@@ -46,14 +45,12 @@ def volume_at(run_dir, path=None):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m bench soak", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--t-end", type=float, default=200.0)
     ap.add_argument("--stops", type=int, default=10)
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--ranks", type=int, default=2)
     ap.add_argument("--set", dest="extra", action="append", default=[])
-    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
     args = ap.parse_args(argv)
     rng = random.Random(args.seed)
     common = ["output.snapshots=false"] + args.extra
@@ -137,7 +134,6 @@ def main(argv=None):
     for k, s in enumerate(res["segments"]):
         lines.append(f"| {k} | {s['rc']} | {s['status']} | {s['t']:.3f} | {s['signal_step'] or ''} | {s['steps']} | "
                      f"{s['checkpoint_t']:.3f} |")
-    os.makedirs(args.out, exist_ok=True)
     write_results(args.out, "soak", "\n".join(lines), json.loads(json.dumps(res, default=str)))
     return 0 if res["bit_identical"] and ok_count else 1
 

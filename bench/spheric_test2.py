@@ -25,14 +25,13 @@ t = 0 in no time, so no shift is applied; the arrival-time rows show the differe
 the door's finite opening makes, and nothing is fitted to the curves.
 """
 
-import argparse
 import json
 import os
 
 import numpy as np
 
 from sph_petsc.plot import load_run
-from bench.common import ROOT
+from bench.common import ROOT, parser
 from sph_petsc.post.analysis import bin_means, first_impact, record_error, record_vs_experiment, sensor_record
 
 EXP = os.path.join(ROOT, "bench", "data", "spheric_test2_kleefsman2005_exp.csv")
@@ -198,7 +197,7 @@ def table(rows):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__, out=None)
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--md", default=os.path.join(ROOT, "bench", "results", "spheric_test2.md"))
     ap.add_argument("--fig", default=os.path.join(ROOT, "docs", "figures", "spheric_test2_probes.png"))
