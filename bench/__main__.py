@@ -7,7 +7,7 @@ import pkgutil
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-NOT_STUDIES = {"common", "__main__"}
+NOT_STUDIES = {"common", "study", "__main__"}
 
 
 def studies():
