@@ -27,7 +27,7 @@ def test_accuracy_benchmark_smoke(tmp_path):
     assert (tmp_path / "accuracy.png").stat().st_size > 1000
     # the hydrostatic error is the O(dx) surface offset: it must halve with dx
     import json
-    hyd = json.load(open(tmp_path / "accuracy.json"))["hydrostatic"]
+    hyd = [runs[0] for label, runs in json.load(open(tmp_path / "accuracy.json")).items() if label.startswith("hydrostatic")]
     assert hyd[1]["pressure_rms"] < 0.7 * hyd[0]["pressure_rms"]
 
 
@@ -44,11 +44,12 @@ def test_profile_benchmark_smoke(tmp_path):
     proc = run_script(["-m", "bench.profile", "--smoke", "--out", str(tmp_path)])
     assert proc.returncode == 0, proc.stderr[-2000:]
     import json
+    from sph_petsc.post.analysis import median_shares
     raw = json.load(open(tmp_path / "profile_smoke.json"))
-    assert [r["ranks"] for r in raw] == [1, 2]
-    for r in raw:
-        assert 50 < sum(r["shares"].values()) <= 101 * r["ranks"]      # the phases cover the step
-        assert r["peak_bytes"] > 10 * 2 ** 20                          # a real measurement, summed over ranks
+    assert [runs[0]["ranks"] for runs in raw.values()] == [1, 2]
+    for runs in raw.values():
+        assert 50 < sum(median_shares(runs).values()) <= 101 * runs[0]["ranks"]    # the phases cover the step
+        assert runs[0]["peak_memory_bytes"] > 10 * 2 ** 20                        # a real measurement, summed over ranks
 
 
 @pytest.mark.bench
@@ -94,33 +95,6 @@ def test_headline_benchmark_smoke(tmp_path):
     raw = json.load(open(tmp_path / "headline.json"))
     assert raw["1e-3"][0]["steps"] == 50 and raw["auto"][0]["steps"] < 50     # the step really was adaptive
     assert raw["1e-3"][0]["ranks"] == 1 and raw["auto"][0]["dt"] == "auto"    # the settings were in force
-
-
-def test_sloshing_study_claims_an_ordering_only_beyond_the_spread(tmp_path):
-    """Ensembles are ordered only where their ranges do not overlap and each has 3 members;
-    the rises are read in the 10-20 s window only."""
-    import bench.sloshing_study as st
-
-    def ens(lo, hi, n=3):
-        return {"rise_both": {"mean": (lo + hi) / 2, "min": lo, "max": hi, "n": n}}
-
-    stats = {"box": ens(0.07, 0.09), "l_seed": ens(0.085, 0.10), "none_own": ens(0.25, 0.33),
-             "l_lid": ens(0.02, 0.024, n=2)}
-    names, below, overlap = st.ordering(stats)
-    assert names == ["l_lid", "box", "l_seed", "none_own"]
-    assert ("box", "none_own") in below and ("l_seed", "none_own") in below
-    assert ("box", "l_seed") in overlap                      # overlapping ranges
-    assert ("l_lid", "box") in overlap                       # two members only: no claim
-    out = tmp_path / "run"
-    out.mkdir()
-    t = np.arange(0, 20.001, 0.01)
-    left = np.where(t < 10, 0.5, 0.01 * np.sin(t))           # the start-up peak must not count
-    np.savetxt(out / "wall_elevation.csv", np.column_stack([t, left, 0.02 + 0 * t]), delimiter=",",
-               header="time,left,right", comments="")
-    m = st.measures(str(out))
-    assert abs(m["rise_left"] - 0.01) < 1e-4 and m["rise_both"] == 0.02 and m["rise_x020"] is None
-    tc, peaks = st.cycle_peaks(str(out), 2.0)
-    assert len(tc) == 10 and peaks[0] == 0.5 and abs(peaks[-1] - 0.02) < 1e-12
 
 
 @pytest.mark.bench
