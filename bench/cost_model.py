@@ -78,7 +78,7 @@ def worker(case_name, t0, steps, out):
             return case.time.dt
         speed = comm.allreduce(float(np.sqrt((parts.u ** 2).sum(axis=1).max())) if parts.n_owned else 0.0,
                                op=MPI.MAX)
-        return stable_dt(case.time.cfl, h, speed, sim.body_force_magnitude(t), nu)[0]
+        return stable_dt(case.time.cfl, h, speed, sim.stepper.body_force_magnitude(t, parts), nu)[0]
 
     t = 0.0
     while t < t0:
