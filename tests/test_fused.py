@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 
 from sph_petsc.sph import boundary, fused, operators as op
+from sph_petsc.sph.blocks import Layout
+from sph_petsc.sph.terms import Fluid, Form, Guards, Relaxation
 from sph_petsc.sph.kernels import dwdr, w, w_dwdr
 from sph_petsc.sph.neighbors import cell_order, neighbour_lists
 
@@ -66,8 +68,8 @@ def test_predict_is_viscosity_plus_pressure_gradient_plus_force(dim, consistent)
     u_visc = u.copy()
     u_visc[:nb.n] = op.wall_viscous_velocity(nb, u, True)
     g = nb.geo
-    u_star, grad_p = fused.predict(nb.x, u, u_visc, p, nb.kind, g.lmat, *nb.csr, g.pairs.gk, g.pairs.fk, NU, RHO,
-                                   force, DT, consistent)
+    form = Form(pressure_in_predictor=not consistent, wall_force=consistent, moment=consistent)
+    u_star, grad_p = fused.predict(g.pairs, g.lmat, u, u_visc, p, force, Fluid(RHO, NU), DT, form)
     acc = op.viscous_acceleration(nb, u_visc, NU) + force[:nb.n]
     pa = op.pressure_acceleration(nb, p, RHO)
     if not consistent:
@@ -81,7 +83,8 @@ def test_predict_is_viscosity_plus_pressure_gradient_plus_force(dim, consistent)
 
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("full", [False, True])
-def test_ppe_system_is_the_reference_source_and_rows(dim, full):
+@pytest.mark.parametrize("moment", [True, False])
+def test_ppe_system_is_the_reference_source_and_rows(dim, full, moment):
     """Matrix, right-hand side and split of fused.ppe_system against ppe_blocks fed with
     the reference source (divergence, density relaxation where no surface neighbour, wall
     rows from wall_rhs), with the diagonal block taken as a middle range of the rows."""
@@ -105,9 +108,10 @@ def test_ppe_system_is_the_reference_source_and_rows(dim, full):
     grad_p = -RHO * op.pressure_acceleration(nb, p, RHO)
     force = np.array([0.3] + [0.0] * (dim - 2) + [-9.81]) + 0.1 * rng.normal(size=(len(nb.x), dim))   # per particle
     tau, band = 0.05, 0.01
-    got = fused.ppe_system(nb.x, u, p_ref, nb.kind, row, own_num, fixed, dirichlet, g.lmat, g.density, g.moment,
-                           grad_p, *nb.csr, g.pairs.gk, g.pairs.fk, nb.kernel.vol, RHO, DT, 1 / tau, band, n0, force,
-                           first, last)
+    form = Form(pressure_in_predictor=False, wall_force=True, moment=moment)
+    got = fused.ppe_system(g.pairs, (g.lmat, g.density, g.moment), u, p_ref, grad_p, force,
+                           Layout(row.astype(np.int64), own_num.astype(np.int64), fixed, dirichlet, first, last),
+                           Fluid(RHO, NU), Relaxation(1 / tau, band, n0), DT, form)
     source = -(RHO / DT) * op.divergence(nb, u)
     full_support = nb.fluid & ~op.touches(nb, row == boundary.DIRICHLET)
     dev = 1.0 - g.density / n0
@@ -115,7 +119,7 @@ def test_ppe_system_is_the_reference_source_and_rows(dim, full):
     source[full_support] -= RHO / (DT * tau) * dev[full_support]
     walls = ~nb.fluid
     source[walls] = op.wall_rhs(nb, p_ref, RHO, force)[walls]
-    ref = op.ppe_blocks(nb, row, dirichlet, source, first, last, own_num, fixed, grad_p)
+    ref = op.ppe_blocks(nb, row, dirichlet, source, first, last, own_num, fixed, grad_p if moment else None)
     for (a_ptr, a_col, a_val), (b_ptr, b_col, b_val) in zip(got[:2], ref[:2]):
         assert np.array_equal(a_ptr, b_ptr) and np.array_equal(a_col, b_col)
         assert close(a_val, b_val)
@@ -127,7 +131,7 @@ def test_ppe_system_is_the_reference_source_and_rows(dim, full):
 
 def test_correct_is_the_pressure_acceleration():
     nb, code, n0, u, p, rng = scene(3)
-    u_new = fused.correct(nb.x, p, nb.kind, nb.geo.lmat, *nb.csr, nb.geo.pairs.gk, RHO, DT, u)
+    u_new = fused.correct(nb.geo.pairs, nb.geo.lmat, p, u, RHO, DT)
     ref = u + DT * op.pressure_acceleration(nb, p, RHO)
     ref[~nb.fluid] = 0.0
     assert close(u_new[:nb.n], ref)
@@ -139,8 +143,8 @@ def test_guards_and_shift_are_collision_then_contact_then_shift(dim):
     u = u * 20   # fast enough that pairs approach each other and the walls
     surface = code == boundary.DIRICHLET
     h = nb.kernel.h
-    out, dr, collisions, contacts = fused.guards_and_shift(nb.x, u, nb.kind, surface, nb.geo.grad_c, *nb.csr,
-                                                           0.95 * DX, 0.2, 0.95 * DX, h, DT, 2.0)
+    out, dr, collisions, contacts = fused.guards_and_shift(nb.geo.pairs, u, surface, nb.geo.grad_c,
+                                                           Guards(0.95 * DX, 0.2, 0.95 * DX, h, 2.0), DT)
     du = op.fluid_contact(nb, u, 0.95 * DX, 0.2)
     ref = u[:nb.n] + du
     hits = op.wall_contact(nb, ref, 0.95 * DX)

@@ -10,6 +10,8 @@ import pytest
 from test_fused import DT, DX, NU, RHO, scene
 
 from sph_petsc.sph import boundary, fused, operators as op
+from sph_petsc.sph.blocks import Layout
+from sph_petsc.sph.terms import Fluid, Form, Guards, Relaxation
 from sph_petsc.io.checkpoint import Checkpoint, latest
 from sph_petsc.sph.neighbors import NeighbourSearch, _prepare
 from sph_petsc.core.threads import _Twin
@@ -51,28 +53,26 @@ def test_threaded_kernels_are_split_independent_and_serial_to_rounding(dim):
     close_to_rounding(*same_for_every_split(op._geometry, (nb.x, nb.kind, *nb.csr, k.h, k.alpha, k.vol, k.eta2,
                                                              k.w_dx)))
     force = rng.normal(size=(len(nb.x), dim))
-    close_to_rounding(*same_for_every_split(fused.predict, (nb.x, u, u, p, nb.kind, g.lmat, *nb.csr, g.pairs.gk,
-                                                             g.pairs.fk, NU, RHO, force, DT, True)))
+    form = Form(pressure_in_predictor=False, wall_force=True, moment=True)
+    close_to_rounding(*same_for_every_split(fused.predict, (g.pairs, g.lmat, u, u, p, force, Fluid(RHO, NU), DT,
+                                                             form)))
     unknown = code == boundary.UNKNOWN
     own_num = np.where(unknown, np.cumsum(unknown) - 1, -1)
     row = np.where(unknown, own_num, code)
     count = int(unknown.sum())
     grad_p = -RHO * op.pressure_acceleration(nb, p, RHO)
-    (di, dj, da), (oi, oj, oa), rhs = same_for_every_split(
-        fused.ppe_system, (nb.x, u, p, nb.kind, row, own_num, 0.0, -p, g.lmat, g.density, g.moment, grad_p, *nb.csr,
-                           g.pairs.gk, g.pairs.fk, k.vol, RHO, DT, 20.0, 0.01, n0, force, count // 3,
-                           2 * count // 3))[0]
-    ref = fused.ppe_system.serial(nb.x, u, p, nb.kind, row, own_num, 0.0, -p, g.lmat, g.density, g.moment, grad_p,
-                                  *nb.csr, g.pairs.gk, g.pairs.fk, k.vol, RHO, DT, 20.0, 0.01, n0, force, count // 3,
-                                  2 * count // 3, 1)
+    args = (g.pairs, (g.lmat, g.density, g.moment), u, p, grad_p, force,
+            Layout(row.astype(np.int64), own_num.astype(np.int64), 0.0, -p, count // 3, 2 * count // 3),
+            Fluid(RHO, NU), Relaxation(20.0, 0.01, n0), DT, form)
+    (di, dj, da), (oi, oj, oa), rhs = same_for_every_split(fused.ppe_system, args)[0]
+    ref = fused.ppe_system.serial(*args, 1)
     assert np.array_equal(di, ref[0][0]) and np.array_equal(dj, ref[0][1])
     assert np.array_equal(oi, ref[1][0]) and np.array_equal(oj, ref[1][1]) and len(oj) > 0
     close_to_rounding((da, oa, rhs), (ref[0][2], ref[1][2], ref[2]))
-    close_to_rounding(*same_for_every_split(fused.correct, (nb.x, p, nb.kind, g.lmat, *nb.csr, g.pairs.gk, RHO, DT,
-                                                             u)))
-    guarded, serial = same_for_every_split(fused.guards_and_shift, (nb.x, 20 * u, nb.kind, code == boundary.DIRICHLET,
-                                                                    g.grad_c, *nb.csr, 0.95 * DX, 0.2, 0.95 * DX,
-                                                                    k.h, DT, 2.0))
+    close_to_rounding(*same_for_every_split(fused.correct, (g.pairs, g.lmat, p, u, RHO, DT)))
+    guarded, serial = same_for_every_split(fused.guards_and_shift, (g.pairs, 20 * u, code == boundary.DIRICHLET,
+                                                                    g.grad_c, Guards(0.95 * DX, 0.2, 0.95 * DX, k.h,
+                                                                                     2.0), DT))
     assert guarded[2] == serial[2] > 0 and guarded[3] == serial[3] > 0   # collisions, wall contacts
     close_to_rounding(guarded[:2], serial[:2])
 

@@ -74,6 +74,8 @@ from typing import NamedTuple
 
 import numpy as np
 from ..sph import boundary, fused, operators as op
+from ..sph.blocks import Layout
+from ..sph.terms import Fluid, Form, Guards, Relaxation
 from .geometry import gate_ids
 from .motion import TankMotion
 from ..sph.neighbors import NeighbourSearch, cell_order
@@ -83,57 +85,57 @@ from ..sph.neighbors import NeighbourSearch, cell_order
 class ConsistentProjection:
     """``physics.projection: consistent``: the PPE solves for p_{n+1} (module docstring).
 
-    u* leaves out G p_n; the source carries the moment term -m_i . G p_n; the free surface
-    and the wall rows' reference pressure are 0 (p_{n+1} itself is prescribed there); the
-    corrector applies G p_{n+1} = G (p_n + p')."""
+    u* leaves out G p_n and the walls' u* is dt f; the source carries the moment term
+    -m_i . G p_n; the free surface and the wall rows' reference pressure are 0 (p_{n+1}
+    itself is prescribed there); the corrector applies G p_{n+1} = G (p_n + p')."""
 
     name = "consistent"
-    pressure_in_predictor = False
+    form = Form(pressure_in_predictor=False, wall_force=True, moment=True)   # what the passes do
 
     def wall_reference(self, p):
         """The wall rows' reference pressure p_ref (operators.wall_rhs)."""
         return np.zeros_like(p)
-
-    def moment_gradient(self, grad_p, dim):
-        """G p_n for the moment correction -V_i m_i . G p_n (0 rows: none)."""
-        return grad_p
 
     def increment(self, solution, p, prescribed):
         """p' on the owned rows from the solve's ``solution`` (p_{n+1}; 0 where prescribed)."""
         solution[prescribed] = 0.0
         return solution - p
 
-    def applied(self, p, p_prime):
-        """The pressure whose gradient the corrector applies."""
-        return p + p_prime
+    def applied(self, pressure):
+        """The pressure whose gradient the corrector applies (of a :class:`Pressure`)."""
+        return pressure.next
 
 
 class IncrementProjection:
     """``physics.projection: increment``: the seed's form as printed, the PPE solves for
     p' = p_{n+1} - p_n (module docstring).
 
-    u* carries -dt G p_n / rho; no moment term; the prescribed rows and the wall rows'
-    reference pressure are p' = -p_n (p_{n+1} = 0 at the surface); the corrector applies
-    G p'."""
+    u* carries -dt G p_n / rho and the walls' u* is u; no moment term; the prescribed rows
+    and the wall rows' reference pressure are p' = -p_n (p_{n+1} = 0 at the surface); the
+    corrector applies G p'."""
 
     name = "increment"
-    pressure_in_predictor = True
+    form = Form(pressure_in_predictor=True, wall_force=False, moment=False)
 
     def wall_reference(self, p):
         return p
-
-    def moment_gradient(self, grad_p, dim):
-        return np.zeros((0, dim))
 
     def increment(self, solution, p, prescribed):
         solution[prescribed] = -p[prescribed]
         return solution
 
-    def applied(self, p, p_prime):
-        return p_prime
+    def applied(self, pressure):
+        return pressure.increment
 
 
 PROJECTIONS = {"consistent": ConsistentProjection, "increment": IncrementProjection}
+
+
+class Pressure(NamedTuple):
+    """The step's new pressure on owned and ghost particles, computed once by ``solve`` and
+    read by the corrector (through the projection), the shift correction and ``move``."""
+    next: np.ndarray        # p_{n+1} = p_n + p'
+    increment: np.ndarray   # p' = p_{n+1} - p_n (p_rate = p' / dt)
 
 
 class PPERows(NamedTuple):
@@ -176,6 +178,7 @@ class SMACScheme:
         self.kernel = k = op.Kernel(self.dim, pc.spacing, pc.h)
         self.rho = case.fluid.density
         self.nu = case.fluid.viscosity if phys.viscosity else 0.0
+        self.fluid = Fluid(self.rho, self.nu)
         self.projection = PROJECTIONS[phys.projection]()
         self.n0 = boundary.full_lattice_density(self.dim, self.dx, k.h, k.alpha)
         self.neighbours = NeighbourSearch(k.support)
@@ -251,9 +254,8 @@ class SMACScheme:
                 self.decomp.update_ghosts(u_visc)
         with self.phases("operators"):
             g = nb.geo
-            return fused.predict(nb.x, parts.u, u_visc, parts.p, nb.kind, g.lmat, *nb.csr, g.pairs.gk, g.pairs.fk,
-                                 self.nu, self.rho, self.body_force(t, nb.x, parts.u), dt,
-                                 not self.projection.pressure_in_predictor)
+            return fused.predict(g.pairs, g.lmat, parts.u, u_visc, parts.p, self.body_force(t, nb.x, parts.u),
+                                 self.fluid, dt, self.projection.form)
 
     def _numbering(self, code):
         """Global PPE numbers of the owned rows: (unknown, own_num, first, count), the
@@ -288,12 +290,11 @@ class SMACScheme:
             dirichlet = -p_ref
             tau = phys.density_relaxation_time
             g = nb.geo
-            k = self.kernel
             system = fused.ppe_system(
-                nb.x, u_star, p_ref, nb.kind, row, own_num, self.fixed_diag, dirichlet, g.lmat, g.density, g.moment,
-                self.projection.moment_gradient(grad_p, self.dim), *nb.csr, g.pairs.gk, g.pairs.fk, k.vol, rho,
-                dt, 1.0 / tau if tau > 0 else 0.0, phys.density_relaxation_band, self.n0, self.body_force(t + dt, nb.x, u_star),
-                first, first + count)
+                g.pairs, (g.lmat, g.density, g.moment), u_star, p_ref, grad_p, self.body_force(t + dt, nb.x, u_star),
+                Layout(row, own_num, self.fixed_diag, dirichlet, first, first + count), self.fluid,
+                Relaxation(1.0 / tau if tau > 0 else 0.0, phys.density_relaxation_band, self.n0), dt,
+                self.projection.form)
         return PPERows(unknown, dirichlet), system
 
     def _guess(self, parts, rows, dt):
@@ -321,7 +322,7 @@ class SMACScheme:
         return g
 
     def solve(self, parts, rows, system, dt):
-        """p' = p_{n+1} - p_n on owned and ghost rows, and the iteration count."""
+        """The :class:`Pressure` (p_{n+1} and p' on owned and ghost rows), and the iteration count."""
         diag, offdiag, rhs = system
         unknown = rows.unknown
         n = len(unknown)
@@ -336,14 +337,15 @@ class SMACScheme:
             p_new[:n] = self.projection.increment(own, parts.p[:n], ~unknown)
         with self.phases("halo"):
             self.decomp.update_ghosts(p_new)
-        return p_new, its
-
-    def corrector(self, parts, nb, u_star, p_prime, dt):
-        """u_{n+1} = u* - (dt/rho) G p', or - (dt/rho) G p_{n+1} where u* left out G p_n
-        (fused.correct), on the owned rows; walls at rest."""
         with self.phases("operators"):
-            p_applied = self.projection.applied(parts.p, p_prime)
-            return fused.correct(nb.x, p_applied, nb.kind, nb.geo.lmat, *nb.csr, nb.geo.pairs.gk, self.rho, dt, u_star)
+            pressure = Pressure(parts.p + p_new, p_new)
+        return pressure, its
+
+    def corrector(self, nb, u_star, pressure, dt):
+        """u_{n+1} = u* - (dt/rho) G p', or - (dt/rho) G p_{n+1} where u* left out G p_n
+        (fused.correct; the projection says which), on the owned rows; walls at rest."""
+        with self.phases("operators"):
+            return fused.correct(nb.geo.pairs, nb.geo.lmat, self.projection.applied(pressure), u_star, self.rho, dt)
 
     def guards(self, nb, code, u_new, dt):
         """The fluid-fluid collision and the wall contact on u_{n+1}, and the shift
@@ -355,9 +357,9 @@ class SMACScheme:
         share = self.collision_share(dt)
         with self.phases("operators"):   # c = (1 + e) / 2 scaled by the share: e' = share (1 + e) - 1
             u, dr, collisions, contacts = fused.guards_and_shift(
-                nb.x, u_new, nb.kind, code == boundary.DIRICHLET, nb.geo.grad_c, *nb.csr, phys.fluid_contact * dx,
-                phys.restitution if share == 1.0 else share * (1.0 + phys.restitution) - 1.0, phys.wall_contact * dx,
-                self.kernel.h, dt, phys.shifting)
+                nb.geo.pairs, u_new, code == boundary.DIRICHLET, nb.geo.grad_c,
+                Guards(phys.fluid_contact * dx, phys.restitution if share == 1.0 else share * (1.0 + phys.restitution) - 1.0,
+                       phys.wall_contact * dx, self.kernel.h, phys.shifting), dt)
         self.guard_counts["fluid_collisions"] += collisions
         self.guard_counts["collision_impulses"] = self.guard_counts.get("collision_impulses", 0.0) + share * collisions
         self.guard_counts["wall_contacts"] += contacts
@@ -380,17 +382,18 @@ class SMACScheme:
         tau = k * self.kernel.h / math.sqrt(2.0 * g * depth) if g > 0 else math.inf
         return min(1.0, dt / tau)
 
-    def shift_correction(self, parts, nb, code, u_new, p_prime, dr):
-        """Taylor correction of u and p of the shifted particles (Lind et al. 2012, eq. 23)."""
+    def shift_correction(self, parts, nb, code, u_new, pressure, dr):
+        """Taylor correction of u and p of the shifted particles (Lind et al. 2012, eq. 23):
+        u_new and the owned rows of ``pressure`` (p_{n+1} and p') are corrected in place."""
         u_full = np.empty((parts.n_total, self.dim))
         u_full[:nb.n] = u_new
         with self.phases("halo"):   # the gradients need u_{n+1} on the ghosts (after the contacts)
             self.decomp.update_ghosts(u_full)
         with self.phases("operators"):
-            p_next = parts.p + p_prime   # p_{n+1} on owned and ghost particles
-            du, dp = op.shift_correction(nb, u_full, p_next, dr, code == boundary.UNKNOWN)
+            du, dp = op.shift_correction(nb, u_full, pressure.next, dr, code == boundary.UNKNOWN)
             u_new += du
-            p_prime[:nb.n] += dp
+            pressure.next[:nb.n] += dp
+            pressure.increment[:nb.n] += dp
 
     def move_gate(self, parts, t, dt):
         """Lift the gate's particles from s(t) to s(t + dt) (module docstring); it stops once
@@ -405,13 +408,13 @@ class SMACScheme:
             mine = (parts.pid >= lo) & (parts.pid < hi)
             parts.x[mine, -1] += rise
 
-    def move(self, parts, nb, u_new, p_prime, dr, dt):
+    def move(self, parts, nb, u_new, pressure, dr, dt):
         with self.phases("operators"):
             n, fluid = nb.n, nb.fluid
             parts.drop_ghosts()
             parts.u = u_new
-            parts.p = parts.p + p_prime[:n]
-            parts.p_rate = p_prime[:n] / dt
+            parts.p = pressure.next[:n]
+            parts.p_rate = pressure.increment[:n] / dt
             parts.x = nb.x[:n].copy()
             parts.x[fluid] += dt * u_new[fluid]
             if dr is not None:
@@ -429,13 +432,13 @@ class SMACScheme:
         code = self.free_surface(nb)
         u_star, grad_p = self.predictor(parts, nb, t, dt)
         rows, system = self.ppe_system(parts, nb, code, u_star, grad_p, t, dt)
-        p_prime, its = self.solve(parts, rows, system, dt)
-        u_new = self.corrector(parts, nb, u_star, p_prime, dt)
+        pressure, its = self.solve(parts, rows, system, dt)
+        u_new = self.corrector(nb, u_star, pressure, dt)
         u_new, dr = self.guards(nb, code, u_new, dt)
         if dr is not None and self.case.physics.shifting_correction:
-            self.shift_correction(parts, nb, code, u_new, p_prime, dr)
+            self.shift_correction(parts, nb, code, u_new, pressure, dr)
         fluid = nb.fluid
-        parts = self.move(parts, nb, u_new, p_prime, dr, dt)
+        parts = self.move(parts, nb, u_new, pressure, dr, dt)
         self.move_gate(parts, t, dt)
         speed2 = float((u_new[fluid] ** 2).sum(axis=1).max()) if fluid.any() else 0.0
         n_surface = int(((code == boundary.DIRICHLET) & fluid).sum())

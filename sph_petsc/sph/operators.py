@@ -1,4 +1,4 @@
-"""SPH operators: pure Numba sums over a neighbour CSR (no MPI, no PETSc).
+"""SPH operators: the reference passes, one operator per pass (no MPI, no PETSc).
 
 Notation: ``r_ij = x_i - x_j``, ``r = |r_ij|``, ``grad_i W_ij = dW/dr(r) r_ij / r``,
 ``V_j = m_j / rho_j`` the particle volume (``dx^D``: the fluid is incompressible and every
@@ -7,10 +7,14 @@ particle, fluid or wall, carries the same volume).  Rows ``i`` are the owned par
 take part in the sums with their own state (the wall velocity, and a pressure from the PPE
 rows of :func:`wall_rhs`); see :mod:`sph_petsc.sph.boundary` for the wall treatment.
 
-Each function states the discrete formula it evaluates.  The compiled kernels (``_name``)
-take plain arrays; the functions that the scheme calls take a :class:`Neighbourhood` (the
-positions, kinds and neighbour CSR of one step, with its :class:`Kernel` and the
-position-only sums of :class:`Geometry`) and the fields they act on.
+The formulas are written once, as pair and row terms of :mod:`sph_petsc.sph.terms` (the PPE's
+storage in :mod:`sph_petsc.sph.blocks`), which the fused stage passes of
+:mod:`sph_petsc.sph.fused` use too; each operator here is a loop over the rows around one
+term, what the tests check against exact results and the fused passes against.  The
+compiled loops (``_name``) take the :class:`~sph_petsc.sph.terms.Pairs` bundle; the functions
+that the scheme and the tests call take a :class:`Neighbourhood` (the positions, kinds and
+neighbour CSR of one step, with its :class:`Kernel` and the position-only sums of
+:class:`Geometry`) and the fields they act on.
 """
 
 from functools import cached_property
@@ -19,33 +23,17 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from .boundary import DIRICHLET, EXCLUDED, Row  # noqa: F401  (Row: re-exported)
-from ..core.csr import sort_segment
+from . import blocks, terms as tm
+from .blocks import Layout
+from .boundary import Row  # noqa: F401  (re-exported)
 from .kernels import Kernel, brookshaw_factor, dwdr, w, w_dwdr  # noqa: F401  (Kernel, brookshaw_factor: re-exported)
 from ..core.particles import FLUID, WALL, Kind, per_particle  # noqa: F401  (Kind: re-exported)
 from ..core.threads import chunk, kernel
-
-
-@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
-def _dist2(x, i, j):
-    """|x_i - x_j|^2."""
-    r2 = 0.0
-    for d in range(x.shape[1]):
-        t = x[i, d] - x[j, d]
-        r2 += t * t
-    return r2
-
-
-class Pairs(NamedTuple):
-    """Per neighbour CSR entry k = (i, j), the kernel weights every operator reads."""
-    wk: np.ndarray          # W_ij
-    gk: np.ndarray          # V_j W'(r_ij) / r_ij: grad_i W_ij V_j = gk r_ij
-    fk: np.ndarray          # V_j F_ij (brookshaw_factor), the Laplacian's pair weight
-
+from .terms import Pairs  # noqa: F401  (re-exported)
 
 class Geometry(NamedTuple):
     """What the step needs from the positions alone (:func:`geometry`)."""
-    pairs: Pairs            # the kernel weights of each pair
+    pairs: Pairs            # the neighbour CSR with the kernel weights of each pair
     density: np.ndarray     # n_i = W(0) + sum_j W_ij
     asymmetry: np.ndarray   # s_i = h |sum_j V_j grad_i W_ij|
     grad_c: np.ndarray      # grad C_i with the anti-clustering factor (shifting)
@@ -148,7 +136,8 @@ class Neighbourhood:
     then ghosts), the neighbour CSR of the owned rows, the :class:`Kernel`, and ``geo``, the
     :class:`Geometry` of the positions, computed once here in one pass over the pairs:
 
-    * ``pairs``: (W_ij, V_j W'(r)/r, V_j F_ij) per CSR entry, read by every operator below;
+    * ``pairs``: the CSR with (W_ij, V_j W'(r)/r, V_j F_ij) per entry (:class:`~sph_petsc.sph.terms.Pairs`),
+      read by every pass;
     * ``density``: the kernel sum n_i = W(0) + sum_j W_ij (fluid and wall neighbours);
     * ``asymmetry``: s_i = h |sum_j V_j grad_i W_ij|, 0 in a full lattice and about 0.56
       with a half-empty support (h = 1.2 dx), growing under compression;
@@ -169,7 +158,7 @@ class Neighbourhood:
         self.indptr, self.indices, self.kernel = indptr, indices, kernel
         k = kernel
         wk, gk, fk, *rest = _geometry(x, kind, n, indptr, indices, k.h, k.alpha, k.vol, k.eta2, k.w_dx)
-        self.geo = Geometry(Pairs(wk, gk, fk), *rest)
+        self.geo = Geometry(Pairs(x, kind, int(n), indptr, indices, wk, gk, fk, k.vol), *rest)
 
     @cached_property
     def fluid(self):
@@ -181,43 +170,23 @@ class Neighbourhood:
         return self.n, self.indptr, self.indices
 
 
-@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
-def pressure_acceleration_row(x, p, lmat, i, indptr, indices, gk, rho):
-    """-(1/rho) L_i sum_j V_j (p_j - p_i) grad_i W_ij of row i (:func:`pressure_acceleration`),
-    as an (x, y, z) tuple (z = 0 in 2D)."""
-    three = x.shape[1] == 3
-    xi, yi = x[i, 0], x[i, 1]
-    zi = x[i, 2] if three else 0.0
-    pi = p[i]
-    gx = gy = gz = 0.0   # sum_j V_j (p_j - p_i) grad_i W_ij, then L_i times it once
-    for k in range(indptr[i], indptr[i + 1]):
-        j = indices[k]
-        f = (p[j] - pi) * gk[k]
-        gx += f * (xi - x[j, 0])
-        gy += f * (yi - x[j, 1])
-        if three:
-            gz += f * (zi - x[j, 2])
-    L = lmat[i]
-    ax = -(L[0, 0] * gx + L[0, 1] * gy + (L[0, 2] * gz if three else 0.0)) / rho
-    ay = -(L[1, 0] * gx + L[1, 1] * gy + (L[1, 2] * gz if three else 0.0)) / rho
-    az = -(L[2, 0] * gx + L[2, 1] * gy + L[2, 2] * gz) / rho if three else 0.0
-    return ax, ay, az
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _pressure_acceleration(x, p, kind, lmat, n_rows, indptr, indices, gk, rho):
-    dim = x.shape[1]
-    out = np.zeros((n_rows, dim))
-    for i in range(n_rows):
-        if kind[i] == FLUID:
-            acc = pressure_acceleration_row(x, p, lmat, i, indptr, indices, gk, rho)
+def _pressure_acceleration(pr, p, lmat, rho):
+    dim = pr.x.shape[1]
+    out = np.zeros((pr.n_rows, dim))
+    for i in range(pr.n_rows):
+        if pr.kind[i] == FLUID:
+            acc = tm.pressure_acceleration_row(pr, p, lmat, i, rho)
             for a in range(dim):
                 out[i, a] = acc[a]
     return out
 
 
 def pressure_acceleration(nb, p, rho):
-    """-(1/rho) grad p_i by the kernel-corrected difference form (Bonet & Lok 1999):
+    """-(1/rho) grad p_i by the kernel-corrected difference form (Bonet & Lok 1999,
+    :func:`sph_petsc.sph.terms.gradient_pair`):
 
         -(1/rho) grad p_i = -(1/rho) sum_j V_j (p_j - p_i) L_i grad_i W_ij,
 
@@ -227,44 +196,27 @@ def pressure_acceleration(nb, p, rho):
     gradient does not match the PPE Laplacian, and the projection amplifies the divergence
     there (docs/alternatives.md; tests/test_operators.py).  ``L_i`` is the Neighbourhood's ``lmat``.  Evaluated on fluid rows only.
     """
-    return _pressure_acceleration(nb.x, p, nb.kind, nb.geo.lmat, *nb.csr, nb.geo.pairs.gk, rho)
+    return _pressure_acceleration(nb.geo.pairs, p, nb.geo.lmat, rho)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _viscous_acceleration(u, kind, n_rows, indptr, indices, fk, nu):
+def _viscous_acceleration(pr, u, nu):
     dim = u.shape[1]
-    three = dim == 3
-    out = np.zeros((n_rows, dim))
-    for i in range(n_rows):
-        if kind[i] != FLUID:
-            continue
-        ux, uy = u[i, 0], u[i, 1]
-        uz = u[i, 2] if three else 0.0
-        ax = ay = az = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            f = fk[k]
-            ax += f * (u[j, 0] - ux)
-            ay += f * (u[j, 1] - uy)
-            if three:
-                az += f * (u[j, 2] - uz)
-        out[i, 0] = nu * ax
-        out[i, 1] = nu * ay
-        if three:
-            out[i, 2] = nu * az
+    out = np.zeros((pr.n_rows, dim))
+    for i in range(pr.n_rows):
+        if pr.kind[i] == FLUID:
+            acc = tm.viscous_row(pr, u, i, nu)
+            for a in range(dim):
+                out[i, a] = acc[a]
     return out
 
 
 def viscous_acceleration(nb, u, nu):
-    """nu lap u_i by the laminar form of Morris, Fox & Zhu (1997):
-
-        nu lap u_i = sum_j V_j nu F_ij (u_j - u_i),   F_ij from :func:`brookshaw_factor`.
-
-    The physical kinematic viscosity enters directly; no artificial viscosity (seed eq. 9,
-    DESIGN).  Wall particles enter with the velocity of :func:`wall_viscous_velocity`
-    (no-slip or free-slip), which the caller puts into ``u``.
+    """nu lap u_i = sum_j V_j nu F_ij (u_j - u_i) on fluid rows (Morris, Fox & Zhu 1997;
+    :func:`sph_petsc.sph.terms.viscous_pair`).  Wall particles enter with the velocity of
+    :func:`wall_viscous_velocity` (no-slip or free-slip), which the caller puts into ``u``.
     """
-    return _viscous_acceleration(u, nb.kind, *nb.csr, nb.geo.pairs.fk, nu)
+    return _viscous_acceleration(nb.geo.pairs, u, nu)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -344,221 +296,123 @@ def _inverse_or_identity(b, out):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _divergence(x, u, lmat, n_rows, indptr, indices, gk):
-    dim = x.shape[1]
-    three = dim == 3
-    out = np.zeros(n_rows)
-    for i in range(n_rows):
-        xi, yi = x[i, 0], x[i, 1]
-        zi = x[i, 2] if three else 0.0
-        ux, uy = u[i, 0], u[i, 1]
-        uz = u[i, 2] if three else 0.0
-        # M_ac = sum_j V_j (u_j - u_i)_a (grad_i W_ij)_c;  div = sum_ac L_ac M_ac
-        mxx = mxy = mxz = myx = myy = myz = mzx = mzy = mzz = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            f = gk[k]
-            gx = f * (xi - x[j, 0])
-            gy = f * (yi - x[j, 1])
-            dux = u[j, 0] - ux
-            duy = u[j, 1] - uy
-            mxx += dux * gx
-            mxy += dux * gy
-            myx += duy * gx
-            myy += duy * gy
-            if three:
-                gz = f * (zi - x[j, 2])
-                duz = u[j, 2] - uz
-                mxz += dux * gz
-                myz += duy * gz
-                mzx += duz * gx
-                mzy += duz * gy
-                mzz += duz * gz
-        L = lmat[i]
-        d = L[0, 0] * mxx + L[0, 1] * mxy + L[1, 0] * myx + L[1, 1] * myy
-        if three:
-            d += L[0, 2] * mxz + L[1, 2] * myz + L[2, 0] * mzx + L[2, 1] * mzy + L[2, 2] * mzz
-        out[i] = d
+def _divergence(pr, u, lmat):
+    three = pr.x.shape[1] == 3
+    out = np.zeros(pr.n_rows)
+    for i in range(pr.n_rows):
+        out[i] = tm.divergence_of(lmat[i], tm.velocity_gradient_row(pr, u, i), three)
     return out
 
 
 def divergence(nb, u):
-    """Kernel-corrected divergence, exact for linear fields:
+    """Kernel-corrected divergence, exact for linear fields (:func:`sph_petsc.sph.terms.divergence_of`):
 
         div u_i = sum_j V_j (u_j - u_i) . (L_i grad_i W_ij).
-
-    The seed's eq. (16) as printed is a gradient-type symmetric form; this one is
-    consistent in the interior and next to walls and the free surface, and uses the same
-    L_i as the pressure gradient, so that div(grad) matches the PPE Laplacian for smooth
-    fields.
     """
-    return _divergence(nb.x, u, nb.geo.lmat, *nb.csr, nb.geo.pairs.gk)
+    return _divergence(nb.geo.pairs, u, nb.geo.lmat)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _wall_rhs(x, p, kind, n_rows, indptr, indices, fk, rho, force):
-    dim = x.shape[1]
-    out = np.zeros(n_rows)
-    for i in range(n_rows):
+def _wall_rhs(pr, p, rho, force):
+    x, kind = pr.x, pr.kind
+    three = x.shape[1] == 3
+    out = np.zeros(pr.n_rows)
+    for i in range(pr.n_rows):
         if kind[i] != WALL:
             continue
         s = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            if kind[j] != FLUID:
-                continue
-            fr = 0.0
-            for d in range(dim):
-                fr += force[j, d] * (x[i, d] - x[j, d])
-            s += fk[k] * (rho * fr - p[i] + p[j])
+        for k in range(pr.indptr[i], pr.indptr[i + 1]):
+            j = pr.indices[k]
+            if tm.laplacian_couples(kind[i], kind[j]):
+                s += tm.wall_rhs_pair(force, tm.r_ij(x, i, j, three), pr.fk[k], rho, p[i], p[j], j, three)
         out[i] = s
     return out
 
 
 def wall_rhs(nb, p, rho, force):
-    """Right-hand side (per unit volume) of the wall rows of the PPE.
+    """Right-hand side (per unit volume) of the wall rows of the PPE
+    (:func:`sph_petsc.sph.terms.wall_rhs_pair`):
 
-    A wall particle's pressure is the weighted mean of its fluid neighbours' pressure
-    continued by the body force, as in the generalised wall condition of Adami, Hu &
-    Adams (2012), but with the Laplacian pair weights a_wf = V^2 F_wf so that the rows are
-    symmetric with the fluid rows:
+        sum_f a_wf (p'_w - p'_f) = sum_f a_wf [rho f . (x_w - x_f) - p_w^n + p_f^n],
 
-        sum_f a_wf (p_w^{n+1} - p_f^{n+1}) = sum_f a_wf rho f . (x_w - x_f),
-
-    i.e. for the unknown p' = p^{n+1} - p^n
-
-        sum_f a_wf (p'_w - p'_f) = sum_f a_wf [rho f . (x_w - x_f) - p_w^n + p_f^n].
-
-    Not clipped at zero: a wall above the water line takes the (negative) hydrostatic
-    continuation, which the corrected gradient needs to see a linear field.
-
-    f is the body force of the fluid particle f (``force``: one vector for all, or one row per
-    particle): in a rotating tank it varies in space, and the fluid's own (with its Coriolis
-    term) is the one its pressure gradient balances.
-
-    Returns that sum divided by V (``ppe_rows`` multiplies by V) for wall rows, 0 else.
+    ``force``: one vector for all, or one row per particle.  Returns that sum divided by V
+    (``ppe_rows`` multiplies by V) for wall rows, 0 else.
     """
-    return _wall_rhs(nb.x, p, nb.kind, *nb.csr, nb.geo.pairs.fk, rho, per_particle(force, len(nb.x)))
-
+    return _wall_rhs(nb.geo.pairs, p, rho, per_particle(force, len(nb.x)))
 
 
 def wall_contact(nb, u, r_contact):
-    """Remove the velocity of fluid particles toward wall particles closer than r_contact.
-
-    For each fluid-wall pair with r_ij < r_contact and (u_i . n) < 0, n = r_ij / r, the
-    normal component is cancelled: u_i -= (u_i . n) n.  It is the collision model of MPS
-    codes (e.g. Lee et al. 2011) used as a guard: a free-surface particle has p = 0 and
-    cannot build the pressure that keeps other fluid away from a wall, so at the meniscus
-    nothing else stops it.  At rest fluid-wall distances are >= dx, and r_contact (default
-    0.9 dx) never acts there.  Modifies ``u`` (owned rows) in place; returns the number of
-    contacts.
+    """Remove the velocity of fluid particles toward wall particles closer than r_contact
+    (:func:`sph_petsc.sph.terms.wall_contact_row`).  Modifies ``u`` (owned rows) in place;
+    returns the number of contacts.
     """
-    return _wall_contact(nb.x, u, nb.kind, *nb.csr, r_contact)
+    return _wall_contact(nb.geo.pairs, u, r_contact)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _wall_contact(x, u, kind, n_rows, indptr, indices, r_contact):
-    dim = x.shape[1]
+def _wall_contact(pr, u, r_contact):
+    x, kind = pr.x, pr.kind
+    three = x.shape[1] == 3
     hits = 0
     rc2 = r_contact * r_contact
-    for i in range(n_rows):
+    near = np.empty(pr.indptr[pr.n_rows] + 1, dtype=np.int64)
+    for i in range(pr.n_rows):
         if kind[i] != FLUID:
             continue
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            if kind[j] != WALL:
-                continue
-            r2 = _dist2(x, i, j)
-            if r2 >= rc2:
-                continue
-            r = np.sqrt(r2)
-            un = 0.0
-            for d in range(dim):
-                un += u[i, d] * (x[i, d] - x[j, d]) / r
-            if un < 0.0:
-                for d in range(dim):
-                    u[i, d] -= un * (x[i, d] - x[j, d]) / r
-                hits += 1
+        n_near = 0
+        for k in range(pr.indptr[i], pr.indptr[i + 1]):
+            j = pr.indices[k]
+            r = tm.r_ij(x, i, j, three)
+            if kind[j] == WALL and r[0] * r[0] + r[1] * r[1] + r[2] * r[2] < rc2:
+                near[n_near] = j
+                n_near += 1
+        hits += tm.wall_contact_row(x, u, i, near, n_near)
     return hits
 
 
 def fluid_contact(nb, u, r_contact, restitution):
-    """Velocity change of the fluid-fluid collision model of MPS codes (Lee et al. 2011).
-
-    For each fluid pair closer than r_contact that is approaching, (u_i - u_j) . n < 0
-    with n = r_ij / r, particle i receives du_i = -(1 + e)/2 ((u_i - u_j) . n) n, e the
-    restitution coefficient: the pair's normal relative velocity is reversed and scaled
-    by e, and the pair's momentum is kept (particle j gets the opposite change on its
-    own row).  The sum runs Jacobi-style over the velocities before the collision, so
-    the result depends neither on the order of the pairs nor on the rank count.
-
-    Why: a free-surface particle carries the Dirichlet value p = 0, so no pressure keeps
-    two surface particles apart, and where the surface climbs a wall they pile up; this
-    guard is what stops that.  At rest no pair is closer than dx, and it never acts.
-    It acts on u_{n+1}, after the corrector (docs/alternatives.md).
-    Returns the velocity change of the owned rows (fluid rows only).
+    """Velocity change of the fluid-fluid collision model of MPS codes (Lee et al. 2011;
+    :func:`sph_petsc.sph.terms.collision_pair`) for each fluid pair closer than r_contact.
+    The sum runs Jacobi-style over the velocities before the collision, so the result
+    depends neither on the order of the pairs nor on the rank count.  It acts on u_{n+1},
+    after the corrector (docs/alternatives.md).  Returns the velocity change of the owned
+    rows (fluid rows only).
     """
-    return _fluid_contact(nb.x, u, nb.kind, *nb.csr, r_contact, restitution)
+    return _fluid_contact(nb.geo.pairs, u, r_contact, restitution)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _fluid_contact(x, u, kind, n_rows, indptr, indices, r_contact, restitution):
+def _fluid_contact(pr, u, r_contact, restitution):
+    x, kind = pr.x, pr.kind
     dim = x.shape[1]
-    du = np.zeros((n_rows, dim))
+    three = dim == 3
+    du = np.zeros((pr.n_rows, dim))
     rc2 = r_contact * r_contact
-    c = 0.5 * (1.0 + restitution)
-    for i in range(n_rows):
+    c_r = 0.5 * (1.0 + restitution)
+    for i in range(pr.n_rows):
         if kind[i] != FLUID:
             continue
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
+        for k in range(pr.indptr[i], pr.indptr[i + 1]):
+            j = pr.indices[k]
             if kind[j] != FLUID:
                 continue
-            r2 = _dist2(x, i, j)
+            r = tm.r_ij(x, i, j, three)
+            r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
             if r2 >= rc2 or r2 == 0.0:
                 continue
-            r = np.sqrt(r2)
-            vn = 0.0
-            for d in range(dim):
-                vn += (u[i, d] - u[j, d]) * (x[i, d] - x[j, d]) / r
-            if vn < 0.0:
+            approaching, s = tm.collision_pair(u, i, j, r, r2, c_r, three)
+            if approaching:
                 for d in range(dim):
-                    du[i, d] -= c * vn * (x[i, d] - x[j, d]) / r
+                    du[i, d] += s * r[d]
     return du
 
 
 def shifting(nb, u, surface, dt, coeff):
-    """Particle shifting displacement (Lind, Xu, Stansby & Rogers 2012):
-
-        dr_i = -D grad C_i,   D = A h |u_i| dt,
-
-    which moves particles down the gradient of the particle concentration C and so keeps
-    the distribution regular (the divergence-free projection alone lets it cluster).  On
-    free-surface particles only the tangential part is kept, dr -= (dr . n) n with
-    n = -grad C / |grad C|, so the surface does not diffuse.  Fluid rows only; grad C is the
-    Neighbourhood's ``grad_c``.
+    """Particle shifting displacement dr_i = -A h |u_i| dt grad C_i, tangential on the free
+    surface (Lind, Xu, Stansby & Rogers 2012; :func:`sph_petsc.sph.terms.shift_row`).  Fluid
+    rows only; grad C is the Neighbourhood's ``grad_c``.
     """
     return _shifting(nb.geo.grad_c, u, nb.kind, surface, nb.n, nb.kernel.h, dt, coeff)
-
-
-@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
-def shift_row(grad_c, u, i, surface_i, h, dt, coeff, dr):
-    """dr_i of :func:`shifting` for one fluid row i (written into ``dr[i]``)."""
-    dim = grad_c.shape[1]
-    speed = 0.0
-    g2 = 0.0
-    for d in range(dim):
-        speed += u[i, d] * u[i, d]
-        g2 += grad_c[i, d] * grad_c[i, d]
-    diff = coeff * h * np.sqrt(speed) * dt
-    for d in range(dim):
-        dr[i, d] = -diff * grad_c[i, d]
-    if surface_i and g2 > 0.0:
-        dn = 0.0
-        for d in range(dim):
-            dn += dr[i, d] * grad_c[i, d]
-        for d in range(dim):
-            dr[i, d] -= dn * grad_c[i, d] / g2
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -566,55 +420,32 @@ def _shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
     dr = np.zeros((n_rows, grad_c.shape[1]))
     for i in range(n_rows):
         if kind[i] == FLUID:
-            shift_row(grad_c, u, i, surface[i], h, dt, coeff, dr)
+            tm.shift_row(grad_c, u, i, surface[i], h, dt, coeff, dr)
     return dr
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _shift_correction(x, u, p, kind, lmat, dr, correct_p, n_rows, indptr, indices, gk):
-    dim = x.shape[1]
-    du = np.zeros((n_rows, dim))
-    dp = np.zeros(n_rows)
-    gu = np.zeros((dim, dim))
-    gp = np.zeros(dim)
-    for i in range(n_rows):
-        if kind[i] != FLUID:
+def _shift_correction(pr, lmat, u, p, dr, correct_p):
+    dim = pr.x.shape[1]
+    du = np.zeros((pr.n_rows, dim))
+    dp = np.zeros(pr.n_rows)
+    for i in range(pr.n_rows):
+        if pr.kind[i] != FLUID:
             continue
         moved = 0.0
         for d in range(dim):
             moved += dr[i, d] * dr[i, d]
-        if moved == 0.0:
-            continue
-        gu[:] = 0.0   # G_ac = sum_j V_j (u_j - u_i)_a (grad_i W_ij)_c, likewise for p
-        gp[:] = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            f = gk[k]
-            dpj = p[j] - p[i]
-            for c in range(dim):
-                t = f * (x[i, c] - x[j, c])
-                gp[c] += dpj * t
-                for a in range(dim):
-                    gu[a, c] += (u[j, a] - u[i, a]) * t
-        for c in range(dim):   # (L_i^T dr)_e = sum_c dr_c L_ce, then dot with G rows
-            s = 0.0
-            for e in range(dim):
-                s += dr[i, e] * lmat[i, e, c]
-            if correct_p[i]:
-                dp[i] += s * gp[c]
-            for a in range(dim):
-                du[i, a] += s * gu[a, c]
+        if moved != 0.0:
+            tm.shift_correction_row(pr, lmat, u, p, dr, i, correct_p[i], du, dp)
     return du, dp
 
 
 def shift_correction(nb, u, p, dr, correct_p):
     """First-order Taylor correction of the flow variables of shifted particles
-    (Lind, Xu, Stansby & Rogers 2012, eq. 23; Xu, Stansby & Laurence 2009):
+    (:func:`sph_petsc.sph.terms.shift_correction_row`),
 
-        u_i' = u_i + (dr_i . grad) u_i,     p_i' = p_i + dr_i . grad p_i,
+        u_i' = u_i + (dr_i . grad) u_i,     p_i' = p_i + dr_i . grad p_i.
 
-    with the kernel-corrected gradients of :func:`pressure_acceleration`
-    (grad f_i = L_i sum_j V_j (f_j - f_i) grad_i W_ij, over fluid and wall neighbours).
     Shifting moves a particle without changing its velocity, i.e. it hands the particle's
     velocity to a place where the flow has another one: an error of |dr| |grad u| per step,
     largest in shear layers and at the corners of structures.  The correction removes its
@@ -622,7 +453,7 @@ def shift_correction(nb, u, p, dr, correct_p):
     free surface, whose p = 0 is a boundary condition).  Returns (du, dp) for the owned rows.
     Off by default (``physics.shifting_correction``; docs/alternatives.md).
     """
-    return _shift_correction(nb.x, u, p, nb.kind, nb.geo.lmat, dr, correct_p, *nb.csr, nb.geo.pairs.gk)
+    return _shift_correction(nb.geo.pairs, nb.geo.lmat, u, p, dr, correct_p)
 
 
 def touches(nb, flag):
@@ -646,109 +477,48 @@ def _touches(n_rows, indptr, indices, flag):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _laplacian(f, n_rows, indptr, indices, fk):
-    out = np.zeros(n_rows)
-    for i in range(n_rows):
+def _laplacian(pr, f):
+    out = np.zeros(pr.n_rows)
+    for i in range(pr.n_rows):
         s = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            s += fk[k] * (f[indices[k]] - f[i])
+        for k in range(pr.indptr[i], pr.indptr[i + 1]):
+            s = tm.laplacian_pair(s, pr.fk[k], f[pr.indices[k]] - f[i])
         out[i] = s
     return out
 
 
 def laplacian(nb, f):
-    """lap f_i = sum_j V_j F_ij (f_j - f_i): the operator whose negative the PPE assembles."""
-    return _laplacian(f, *nb.csr, nb.geo.pairs.fk)
-
-
-@njit(cache=True, inline="always")
-def _block_sizes(kind, row, n_rows, indptr, indices, full, first, last):
-    """Row pointers of the PPE's diagonal and off-diagonal blocks (the exact sizes, from
-    integers only): a row per unknown (per owned particle if ``full``), the diagonal and
-    one entry per unknown neighbour, no wall-wall pairs.  Returns (n_rows_of_A, di, oi)."""
-    n_unknown = 0
-    for i in range(n_rows):
-        if row[i] >= 0 or full:
-            n_unknown += 1
-    di = np.zeros(n_unknown + 1, dtype=np.int32)
-    oi = np.zeros(n_unknown + 1, dtype=np.int32)
-    r_i = 0
-    for i in range(n_rows):
-        nd, no = 1, 0
-        if row[i] >= 0:
-            wall_i = kind[i] == WALL
-            for k in range(indptr[i], indptr[i + 1]):
-                j = indices[k]
-                c = row[j]
-                if c >= 0 and not (wall_i and kind[j] == WALL):
-                    if first <= c < last:
-                        nd += 1
-                    else:
-                        no += 1
-        elif not full:
-            continue
-        di[r_i + 1] = di[r_i] + nd
-        oi[r_i + 1] = oi[r_i] + no
-        r_i += 1
-    return n_unknown, di, oi
+    """lap f_i = sum_j V_j F_ij (f_j - f_i) (:func:`sph_petsc.sph.terms.laplacian_pair`): the
+    operator whose negative the PPE assembles."""
+    return _laplacian(nb.geo.pairs, f)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _ppe_blocks(x, kind, row, own_num, fixed_diag, dirichlet, rhs_source, n_rows, indptr, indices, fk, vol,
-                grad_ref, first, last):
-    """The kernel of :func:`ppe_blocks` (see there): a counting pass (integers only) for
-    the exact sizes, then one pass that writes both blocks and the right-hand side."""
-    dim = x.shape[1]
-    consistent = grad_ref.shape[0] == n_rows
-    full = fixed_diag > 0.0
-    n_unknown, di, oi = _block_sizes(kind, row, n_rows, indptr, indices, full, first, last)
-    dj = np.empty(di[n_unknown], dtype=np.int32)
-    da = np.empty(di[n_unknown])
-    oj = np.empty(oi[n_unknown], dtype=np.int32)
-    oa = np.empty(oi[n_unknown])
-    rhs = np.empty(n_unknown)
+def _ppe_blocks(pr, lay, rhs_source, moment, grad_ref, with_moment):
+    """The kernel of :func:`ppe_blocks` (see there): the writer of
+    :mod:`sph_petsc.sph.blocks` fed with the pair coefficients, row by row."""
+    kind = pr.kind
+    full = lay.fixed_diag > 0.0
+    dblk, oblk, rhs = blocks.allocate(kind, lay, pr.n_rows, pr.indptr, pr.indices)
     r_i = 0
-    for i in range(n_rows):
-        pd = di[r_i]
-        if row[i] < 0:
-            if full:   # a prescribed value as an identity row scaled like the others
-                dj[pd] = own_num[i] - first
-                da[pd] = fixed_diag
-                rhs[r_i] = fixed_diag * dirichlet[i]
+    for i in range(pr.n_rows):
+        own = lay.own_num[i] - lay.first
+        if lay.row[i] < 0:
+            if full:
+                blocks.identity_row(dblk, rhs, r_i, own, lay, i)
                 r_i += 1
             continue
-        dj[pd] = own_num[i] - first
-        md, mo = pd + 1, oi[r_i]
-        wall_i = kind[i] == WALL
-        diag = 0.0
-        b = vol * rhs_source[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            c = row[j]
-            if c == EXCLUDED or (wall_i and kind[j] == WALL):
-                continue
-            a = vol * fk[k]
-            diag += a
-            if consistent and not wall_i:   # - a_ij (x_j - x_i) . grad p_i
-                for d in range(dim):
-                    b -= a * (x[j, d] - x[i, d]) * grad_ref[i, d]
-            if c >= 0:
-                if first <= c < last:
-                    dj[md] = c - first
-                    da[md] = -a
-                    md += 1
-                else:
-                    oj[mo] = c
-                    oa[mo] = -a
-                    mo += 1
-            else:
-                b += a * dirichlet[j]
-        da[pd] = diag
-        rhs[r_i] = b
-        sort_segment(dj, da, pd, md)
-        sort_segment(oj, oa, oi[r_i], mo)
+        st = blocks.row_start(dblk, oblk, r_i)
+        for k in range(pr.indptr[i], pr.indptr[i + 1]):
+            j = pr.indices[k]
+            if tm.laplacian_couples(kind[i], kind[j]):
+                st = blocks.row_entry(dblk, oblk, st, own, lay, j, tm.laplacian_coefficient(pr.vol, pr.fk[k]))
+        known = blocks.row_end(dblk, oblk, st, r_i, own)
+        fluid_moment = with_moment and kind[i] != WALL
+        mg = tm.moment_term(moment, grad_ref, i) if fluid_moment else 0.0
+        rhs[r_i] = tm.row_rhs(pr.vol, rhs_source[i], known, mg, fluid_moment)
         r_i += 1
-    return (di, dj, da), (oi, oj, oa), rhs
+    return dblk, oblk, rhs
 
 
 def ppe_blocks(nb, row, dirichlet, rhs_source, first, last, own_num=None, fixed_diag=0.0, grad_ref=None):
@@ -757,46 +527,27 @@ def ppe_blocks(nb, row, dirichlet, rhs_source, first, last, own_num=None, fixed_
     ``row[j]`` is the global PPE unknown number of local particle j, -1 for a Dirichlet
     particle (free surface: p' = ``dirichlet[j]``) and -2 for a particle outside the
     system (a wall particle with no fluid neighbour), which contributes nothing (zero flux).
-    For an unknown row i with pair weight a_ij = V_i V_j F_ij:
+    For an unknown row i with pair weight a_ij = V_i V_j F_ij
+    (:func:`sph_petsc.sph.terms.laplacian_coefficient`, no wall-wall pairs):
 
         A_ii = sum_{j unknown or Dirichlet} a_ij,   A_ij = -a_ij  (j unknown),
         b_i  = V_i rhs_source_i + sum_{j Dirichlet} a_ij dirichlet_j.
 
-    a_ij = a_ji bit for bit (it depends on |r_ij| and the product V_i V_j only), so A is
-    symmetric across ranks; every row with a Dirichlet neighbour is strictly diagonally
-    dominant, which makes A positive definite on every component that touches the surface.
-    Each row is sorted by column.
+    ``grad_ref`` (owned rows, optional): the linear-consistency correction of the pair
+    Laplacian on fluid rows, b_i -= V_i m_i . grad_ref_i (:func:`sph_petsc.sph.terms.moment_term`).
 
-    ``grad_ref`` (fluid rows, optional): the linear-consistency correction of the pair
-    Laplacian, b_i -= sum_j a_ij (x_j - x_i) . grad_ref_i.  For a linear field
-    sum_j a_ij (p_i - p_j) = -m_i . grad p with the first moment m_i = sum_j a_ij (x_j - x_i),
-    which vanishes only where the support is full and symmetric; at the free surface and
-    next to walls it does not, and the pair Laplacian of a hydrostatic field is not zero
-    there.  With the gradient of the last pressure as grad_ref, A p = b is satisfied by
-    that pressure whenever it is linear: a hydrostatic field is an exact solution (a
-    deferred correction: the implicit part stays the symmetric pair form, so CG applies).
-    Schwaiger (2008, Int. J. Numer. Meth. Eng. 75:647) and Fatehi & Manzari (2011, Comput.
-    Math. Appl. 61:482) derive the corrected Laplacian with the same moment term.
-
-    With ``fixed_diag`` > 0 every owned particle gets a row, numbered ``own_num[i]``: a
-    Dirichlet or excluded particle the identity row ``fixed_diag * p'_i = fixed_diag *
-    dirichlet[i]`` (still symmetric positive definite, and decoupled from the rest).  The
-    system then has one row per owned particle, so its size changes only when particles
-    migrate, and a preconditioner can be reused from step to step.  A wall row couples to fluid particles only
-    (no wall-wall pairs): it is the symmetric, implicit form of a wall pressure
-    extrapolated from the fluid, see :func:`wall_rhs`.
-
-    The rows are returned split as PETSc's MPIAIJ stores them: the "diagonal" block
-    (columns this rank owns, [first, last), numbered from 0) and the "off-diagonal"
-    block (global columns), each as (indptr, cols, vals) with int32 indices, every row
-    sorted by column, and the right-hand side: ``(diag, offdiag, rhs)``.
+    ``fixed_diag`` > 0: a row for every owned particle, numbered ``own_num[i]``, the
+    prescribed ones identity rows; the rows are returned split as PETSc's MPIAIJ stores
+    them, ``(diag, offdiag, rhs)`` (:mod:`sph_petsc.sph.blocks`).
     """
     if own_num is None:
         own_num = row[:nb.n]
+    with_moment = grad_ref is not None
     if grad_ref is None:
-        grad_ref = np.zeros((0, nb.x.shape[1]))
-    return _ppe_blocks(nb.x, nb.kind, row, own_num, float(fixed_diag), dirichlet, rhs_source, *nb.csr,
-                       nb.geo.pairs.fk, nb.kernel.vol, grad_ref, int(first), int(last))
+        grad_ref = np.zeros((nb.n, nb.x.shape[1]))
+    lay = Layout(np.asarray(row, dtype=np.int64), np.asarray(own_num, dtype=np.int64), float(fixed_diag),
+                 np.asarray(dirichlet, dtype=np.float64), int(first), int(last))
+    return _ppe_blocks(nb.geo.pairs, lay, rhs_source, nb.geo.moment, grad_ref, with_moment)
 
 
 def ppe_rows(nb, row, dirichlet, rhs_source, own_num=None, fixed_diag=0.0, grad_ref=None):
