@@ -105,7 +105,7 @@ def test_no_cycle_inside_a_subpackage():
 def test_the_layers_are_not_empty_words():
     """Each subpackage holds modules, and each of these imports it: checks the checker."""
     g = graph()
-    assert "sph.fused" in g and "sph.operators" in g["sph.fused"][0]
+    assert "sph.fused" in g and "sph.terms" in g["sph.fused"][0] and "sph.terms" in g["sph.operators"][0]
     assert "parallel.ppe" in g["run.simulation"][0]
 
 
