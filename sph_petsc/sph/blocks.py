@@ -2,7 +2,8 @@
 
 A rank's rows are split into the "diagonal" block (columns this rank owns, [first, last),
 numbered from 0) and the "off-diagonal" block (global columns), each as (indptr, cols,
-vals) with int32 indices and every row sorted by column.  A row is written by
+vals) with int32 indices and every row sorted by column.  The functions take plain
+arrays (the passes unpack :class:`Layout` once, see :mod:`sph_petsc.sph.terms`).  A row is written by
 :func:`row_start`, one :func:`row_entry` per coefficient a_ij of the physics
 (:func:`sph_petsc.sph.terms.laplacian_coefficient`), and :func:`row_end`:
 
@@ -41,12 +42,10 @@ class Layout(NamedTuple):
 
 
 @njit(cache=True, inline="always")
-def block_sizes(kind, lay, n_rows, indptr, indices):
+def block_sizes(kind, row, full, first, last, n_rows, indptr, indices):
     """Row pointers of the diagonal and off-diagonal blocks (the exact sizes, from integers
-    only): a row per unknown (per owned particle with ``fixed_diag``), the diagonal and one
-    entry per unknown neighbour that couples.  Returns (n_rows_of_A, di, oi)."""
-    row, first, last = lay.row, lay.first, lay.last
-    full = lay.fixed_diag > 0.0
+    only): a row per unknown (per owned particle if ``full``, i.e. ``fixed_diag`` > 0), the
+    diagonal and one entry per unknown neighbour that couples.  Returns (n_rows_of_A, di, oi)."""
     n_unknown = 0
     for i in range(n_rows):
         if row[i] >= 0 or full:
@@ -73,10 +72,10 @@ def block_sizes(kind, lay, n_rows, indptr, indices):
     return n_unknown, di, oi
 
 
-@njit(cache=True, inline="always")
-def allocate(kind, lay, n_rows, indptr, indices):
+@njit(cache=True)   # a call: inlined, its nested tuple trips the threaded twin's array analysis
+def allocate(kind, row, full, first, last, n_rows, indptr, indices):
     """The empty blocks ((di, dj, da), (oi, oj, oa)) and right-hand side of this rank's rows."""
-    n_unknown, di, oi = block_sizes(kind, lay, n_rows, indptr, indices)
+    n_unknown, di, oi = block_sizes(kind, row, full, first, last, n_rows, indptr, indices)
     dj = np.empty(di[n_unknown], dtype=np.int32)
     da = np.empty(di[n_unknown])
     oj = np.empty(oi[n_unknown], dtype=np.int32)
@@ -85,37 +84,34 @@ def allocate(kind, lay, n_rows, indptr, indices):
 
 
 @njit(cache=True, inline="always")
-def identity_row(diag_blk, rhs, r_i, own, lay, i):
-    """Row r_i of a prescribed particle i: fixed_diag p_i = fixed_diag dirichlet_i (a
-    prescribed value as an identity row scaled like the others)."""
-    di, dj, da = diag_blk
+def identity_row(di, dj, da, rhs, r_i, own, fixed_diag, value):
+    """Row r_i of a prescribed particle: fixed_diag p = fixed_diag value (a prescribed value
+    as an identity row scaled like the others)."""
     pd = di[r_i]
     dj[pd] = own
-    da[pd] = lay.fixed_diag
-    rhs[r_i] = lay.fixed_diag * lay.dirichlet[i]
+    da[pd] = fixed_diag
+    rhs[r_i] = fixed_diag * value
 
 
 @njit(cache=True, inline="always")
-def row_start(diag_blk, off_blk, r_i):
+def row_start(di, oi, r_i):
     """The writer's state at the start of row r_i: (next diagonal-block slot, next
     off-diagonal slot, the diagonal's slot (-1: not yet), last columns seen in each block,
     whether each block's row needs sorting, A_ii, the Dirichlet sum)."""
-    return (np.int64(diag_blk[0][r_i]), np.int64(off_blk[0][r_i]), np.int64(-1), np.int64(-1), np.int64(-1),
-            False, False, 0.0, 0.0)
+    return np.int64(di[r_i]), np.int64(oi[r_i]), np.int64(-1), np.int64(-1), np.int64(-1), False, False, 0.0, 0.0
 
 
-@njit(cache=True, inline="always")
-def row_entry(diag_blk, off_blk, st, own, lay, j, a):
-    """Write the coefficient ``a`` = a_ij of neighbour j (module docstring); returns the state."""
+@njit(cache=True)   # a call, not inlined: its arrays stay borrowed (sph_petsc.sph.terms)
+def row_entry(dj, da, oj, oa, st, own, first, last, c, a, dirichlet, j):
+    """Write the coefficient ``a`` = a_ij of neighbour j, whose row code is ``c`` = row[j]
+    (module docstring); returns the state."""
     md, mo, slot, prev_d, prev_o, unsorted_d, unsorted_o, diag, known = st
-    c = lay.row[j]
     if c == EXCLUDED:
         return st
     diag += a
     if c >= 0:
-        if lay.first <= c < lay.last:
-            dj, da = diag_blk[1], diag_blk[2]
-            cl = c - lay.first
+        if first <= c < last:
+            cl = c - first
             if slot < 0 and cl > own:   # the diagonal goes here, among the sorted columns
                 slot = md
                 md += 1
@@ -125,30 +121,28 @@ def row_entry(diag_blk, off_blk, st, own, lay, j, a):
             da[md] = -a
             md += 1
         else:
-            oj, oa = off_blk[1], off_blk[2]
             unsorted_o = unsorted_o or c < prev_o
             prev_o = c
             oj[mo] = c
             oa[mo] = -a
             mo += 1
     else:
-        known += a * lay.dirichlet[j]
+        known += a * dirichlet[j]
     return md, mo, slot, prev_d, prev_o, unsorted_d, unsorted_o, diag, known
 
 
 @njit(cache=True, inline="always")
-def row_end(diag_blk, off_blk, st, r_i, own):
+def row_end(di, dj, da, oi, oj, oa, st, r_i, own):
     """Place the diagonal and sort the row where the neighbours were not in column order;
     returns the Dirichlet neighbours' sum a_ij dirichlet_j for the right-hand side."""
     md, mo, slot, prev_d, prev_o, unsorted_d, unsorted_o, diag, known = st
     if slot < 0:
         slot = md
         md += 1
-    dj, da = diag_blk[1], diag_blk[2]
     dj[slot] = own
     da[slot] = diag
     if unsorted_d:
-        sort_segment(dj, da, diag_blk[0][r_i], md)
+        sort_segment(dj, da, di[r_i], md)
     if unsorted_o:
-        sort_segment(off_blk[1], off_blk[2], off_blk[0][r_i], mo)
+        sort_segment(oj, oa, oi[r_i], mo)
     return known

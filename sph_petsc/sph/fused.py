@@ -66,12 +66,13 @@ def predict(pr, lmat, u, u_visc, p, force, fluid, dt, form, n_chunks):
                 continue
             s = tm.ZERO3    # sum_j V_j (p_j - p_i) grad_i W_ij
             acc = tm.ZERO3  # sum_j V_j F_ij (u_j - u_i)
+            xi = tm.point(x, i, three)
             for k in range(indptr[i], indptr[i + 1]):
                 j = indices[k]
-                s = tm.gradient_pair(s, p[j] - p[i], gk[k], tm.r_ij(x, i, j, three), three)
+                s = tm.gradient_pair(s, p[j] - p[i], gk[k], tm.r_ij(xi, x, j, three), three)
                 if viscous:
                     acc = tm.viscous_pair(acc, fk[k], u_visc, i, j, three)
-            gp = tm.corrected(lmat[i], s, three)
+            gp = tm.corrected(lmat, i, s, three)
             for a in range(dim):
                 grad_p[i, a] = gp[a]
                 v = (nu * acc[a] if viscous else 0.0) + force[i, a]
@@ -104,12 +105,12 @@ def ppe_system(pr, geo, u_star, p_ref, grad_p, force, lay, fluid, relax, dt, for
     x, kind, n_rows, indptr, indices, gk, fk, vol = (pr.x, pr.kind, pr.n_rows, pr.indptr, pr.indices, pr.gk,
                                                      pr.fk, pr.vol)
     lmat, density, moment = geo
-    row = lay.row
+    row, own_num, fixed_diag, dirichlet, first, last = lay
     three = x.shape[1] == 3
     rho = fluid.rho
-    full = lay.fixed_diag > 0.0
+    full = fixed_diag > 0.0
     relaxing = relax.rate > 0.0
-    dblk, oblk, rhs = blocks.allocate(kind, lay, n_rows, indptr, indices)
+    (di, dj, da), (oi, oj, oa), rhs = blocks.allocate(kind, row, full, first, last, n_rows, indptr, indices)
     r_first = np.zeros(n_chunks + 1, dtype=np.int64)   # the first unknown row of each chunk
     for ch in range(n_chunks):
         lo, hi = chunk(ch, n_chunks, n_rows)
@@ -121,20 +122,21 @@ def ppe_system(pr, geo, u_star, p_ref, grad_p, force, lay, fluid, relax, dt, for
         lo, hi = chunk(ch, n_chunks, n_rows)
         r_i = r_first[ch]
         for i in range(lo, hi):
-            own = lay.own_num[i] - lay.first
+            own = own_num[i] - first
             if row[i] < 0:
                 if full:
-                    blocks.identity_row(dblk, rhs, r_i, own, lay, i)
+                    blocks.identity_row(di, dj, da, rhs, r_i, own, fixed_diag, dirichlet[i])
                     r_i += 1
                 continue
             wall_i = kind[i] == WALL
             m = tm.ZERO9        # the divergence's tensor
             wsum = 0.0          # the wall row's source
             touches = False     # a free-surface neighbour
-            st = blocks.row_start(dblk, oblk, r_i)
+            st = blocks.row_start(di, oi, r_i)
+            xi = tm.point(x, i, three)
             for k in range(indptr[i], indptr[i + 1]):
                 j = indices[k]
-                r = tm.r_ij(x, i, j, three)
+                r = tm.r_ij(xi, x, j, three)
                 if wall_i:
                     if not tm.laplacian_couples(kind[i], kind[j]):
                         continue   # no wall-wall coupling, and excluded walls are dry
@@ -142,19 +144,20 @@ def ppe_system(pr, geo, u_star, p_ref, grad_p, force, lay, fluid, relax, dt, for
                 else:
                     m = tm.velocity_gradient_pair(m, gk[k], r, u_star, i, j, three)
                     touches = touches or row[j] == DIRICHLET
-                st = blocks.row_entry(dblk, oblk, st, own, lay, j, tm.laplacian_coefficient(vol, fk[k]))
-            known = blocks.row_end(dblk, oblk, st, r_i, own)
+                st = blocks.row_entry(dj, da, oj, oa, st, own, first, last, row[j], tm.laplacian_coefficient(vol, fk[k]),
+                                      dirichlet, j)
+            known = blocks.row_end(di, dj, da, oi, oj, oa, st, r_i, own)
             if wall_i:
                 src = wsum
             else:
-                src = tm.fluid_source(tm.divergence_of(lmat[i], m, three), rho, dt)
+                src = tm.fluid_source(tm.divergence_of(lmat, i, m, three), rho, dt)
                 if relaxing and not touches:
                     src += tm.density_relaxation(density[i], rho, dt, relax)
             with_moment = form.moment and not wall_i
             mg = tm.moment_term(moment, grad_p, i) if with_moment else 0.0
             rhs[r_i] = tm.row_rhs(vol, src, known, mg, with_moment)
             r_i += 1
-    return dblk, oblk, rhs
+    return (di, dj, da), (oi, oj, oa), rhs
 
 
 @kernel(cache=True, fastmath=True, error_model="numpy")
@@ -162,17 +165,17 @@ def correct(pr, lmat, p, u_star, rho, dt, n_chunks):
     """u_{n+1} = u*_i - (dt/rho) G p_i on fluid rows
     (:func:`~sph_petsc.sph.terms.pressure_acceleration_row`), 0 on walls (at rest); with room
     for the ghost rows (the halo's to fill).  ``p`` is the pressure the projection applies."""
-    kind = pr.kind
-    dim = pr.x.shape[1]
-    out = np.empty((pr.x.shape[0], dim))
+    x, kind, n_rows, indptr, indices, gk = pr.x, pr.kind, pr.n_rows, pr.indptr, pr.indices, pr.gk
+    dim = x.shape[1]
+    out = np.empty((x.shape[0], dim))
     for ch in prange(n_chunks):
-        lo, hi = chunk(ch, n_chunks, pr.n_rows)
+        lo, hi = chunk(ch, n_chunks, n_rows)
         for i in range(lo, hi):
             if kind[i] != FLUID:
                 for a in range(dim):
                     out[i, a] = 0.0
                 continue
-            acc = tm.pressure_acceleration_row(pr, p, lmat, i, rho)
+            acc = tm.pressure_acceleration_row(x, indptr, indices, gk, p, lmat, i, rho)
             for a in range(dim):
                 out[i, a] = u_star[i, a] + dt * acc[a]
     return out
@@ -214,9 +217,10 @@ def guards_and_shift(pr, u, surface, grad_c, gd, dt, n_chunks):
                 continue
             n_near = 0
             hit = False
+            xi = tm.point(x, i, three)
             for k in range(indptr[i], indptr[i + 1]):
                 j = indices[k]
-                r = tm.r_ij(x, i, j, three)
+                r = tm.r_ij(xi, x, j, three)
                 r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
                 if r2 >= r_max2:
                     continue

@@ -174,11 +174,12 @@ class Neighbourhood:
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _pressure_acceleration(pr, p, lmat, rho):
-    dim = pr.x.shape[1]
-    out = np.zeros((pr.n_rows, dim))
-    for i in range(pr.n_rows):
-        if pr.kind[i] == FLUID:
-            acc = tm.pressure_acceleration_row(pr, p, lmat, i, rho)
+    x, kind, n_rows, indptr, indices, gk = pr.x, pr.kind, pr.n_rows, pr.indptr, pr.indices, pr.gk
+    dim = x.shape[1]
+    out = np.zeros((n_rows, dim))
+    for i in range(n_rows):
+        if kind[i] == FLUID:
+            acc = tm.pressure_acceleration_row(x, indptr, indices, gk, p, lmat, i, rho)
             for a in range(dim):
                 out[i, a] = acc[a]
     return out
@@ -201,11 +202,12 @@ def pressure_acceleration(nb, p, rho):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _viscous_acceleration(pr, u, nu):
+    kind, n_rows, indptr, indices, fk = pr.kind, pr.n_rows, pr.indptr, pr.indices, pr.fk
     dim = u.shape[1]
-    out = np.zeros((pr.n_rows, dim))
-    for i in range(pr.n_rows):
-        if pr.kind[i] == FLUID:
-            acc = tm.viscous_row(pr, u, i, nu)
+    out = np.zeros((n_rows, dim))
+    for i in range(n_rows):
+        if kind[i] == FLUID:
+            acc = tm.viscous_row(indptr, indices, fk, u, i, nu)
             for a in range(dim):
                 out[i, a] = acc[a]
     return out
@@ -297,10 +299,11 @@ def _inverse_or_identity(b, out):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _divergence(pr, u, lmat):
-    three = pr.x.shape[1] == 3
-    out = np.zeros(pr.n_rows)
-    for i in range(pr.n_rows):
-        out[i] = tm.divergence_of(lmat[i], tm.velocity_gradient_row(pr, u, i), three)
+    x, n_rows, indptr, indices, gk = pr.x, pr.n_rows, pr.indptr, pr.indices, pr.gk
+    three = x.shape[1] == 3
+    out = np.zeros(n_rows)
+    for i in range(n_rows):
+        out[i] = tm.divergence_of(lmat, i, tm.velocity_gradient_row(x, indptr, indices, gk, u, i), three)
     return out
 
 
@@ -314,17 +317,18 @@ def divergence(nb, u):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _wall_rhs(pr, p, rho, force):
-    x, kind = pr.x, pr.kind
+    x, kind, n_rows, indptr, indices, fk = pr.x, pr.kind, pr.n_rows, pr.indptr, pr.indices, pr.fk
     three = x.shape[1] == 3
-    out = np.zeros(pr.n_rows)
-    for i in range(pr.n_rows):
+    out = np.zeros(n_rows)
+    for i in range(n_rows):
         if kind[i] != WALL:
             continue
         s = 0.0
-        for k in range(pr.indptr[i], pr.indptr[i + 1]):
-            j = pr.indices[k]
+        xi = tm.point(x, i, three)
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
             if tm.laplacian_couples(kind[i], kind[j]):
-                s += tm.wall_rhs_pair(force, tm.r_ij(x, i, j, three), pr.fk[k], rho, p[i], p[j], j, three)
+                s += tm.wall_rhs_pair(force, tm.r_ij(xi, x, j, three), fk[k], rho, p[i], p[j], j, three)
         out[i] = s
     return out
 
@@ -351,18 +355,19 @@ def wall_contact(nb, u, r_contact):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _wall_contact(pr, u, r_contact):
-    x, kind = pr.x, pr.kind
+    x, kind, n_rows, indptr, indices = pr.x, pr.kind, pr.n_rows, pr.indptr, pr.indices
     three = x.shape[1] == 3
     hits = 0
     rc2 = r_contact * r_contact
-    near = np.empty(pr.indptr[pr.n_rows] + 1, dtype=np.int64)
-    for i in range(pr.n_rows):
+    near = np.empty(indptr[n_rows] + 1, dtype=np.int64)
+    for i in range(n_rows):
         if kind[i] != FLUID:
             continue
         n_near = 0
-        for k in range(pr.indptr[i], pr.indptr[i + 1]):
-            j = pr.indices[k]
-            r = tm.r_ij(x, i, j, three)
+        xi = tm.point(x, i, three)
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            r = tm.r_ij(xi, x, j, three)
             if kind[j] == WALL and r[0] * r[0] + r[1] * r[1] + r[2] * r[2] < rc2:
                 near[n_near] = j
                 n_near += 1
@@ -383,20 +388,21 @@ def fluid_contact(nb, u, r_contact, restitution):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _fluid_contact(pr, u, r_contact, restitution):
-    x, kind = pr.x, pr.kind
+    x, kind, n_rows, indptr, indices = pr.x, pr.kind, pr.n_rows, pr.indptr, pr.indices
     dim = x.shape[1]
     three = dim == 3
-    du = np.zeros((pr.n_rows, dim))
+    du = np.zeros((n_rows, dim))
     rc2 = r_contact * r_contact
     c_r = 0.5 * (1.0 + restitution)
-    for i in range(pr.n_rows):
+    for i in range(n_rows):
         if kind[i] != FLUID:
             continue
-        for k in range(pr.indptr[i], pr.indptr[i + 1]):
-            j = pr.indices[k]
+        xi = tm.point(x, i, three)
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
             if kind[j] != FLUID:
                 continue
-            r = tm.r_ij(x, i, j, three)
+            r = tm.r_ij(xi, x, j, three)
             r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
             if r2 >= rc2 or r2 == 0.0:
                 continue
@@ -426,17 +432,18 @@ def _shifting(grad_c, u, kind, surface, n_rows, h, dt, coeff):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _shift_correction(pr, lmat, u, p, dr, correct_p):
-    dim = pr.x.shape[1]
-    du = np.zeros((pr.n_rows, dim))
-    dp = np.zeros(pr.n_rows)
-    for i in range(pr.n_rows):
-        if pr.kind[i] != FLUID:
+    x, kind, n_rows, indptr, indices, gk = pr.x, pr.kind, pr.n_rows, pr.indptr, pr.indices, pr.gk
+    dim = x.shape[1]
+    du = np.zeros((n_rows, dim))
+    dp = np.zeros(n_rows)
+    for i in range(n_rows):
+        if kind[i] != FLUID:
             continue
         moved = 0.0
         for d in range(dim):
             moved += dr[i, d] * dr[i, d]
         if moved != 0.0:
-            tm.shift_correction_row(pr, lmat, u, p, dr, i, correct_p[i], du, dp)
+            tm.shift_correction_row(x, indptr, indices, gk, lmat, u, p, dr, i, correct_p[i], du, dp)
     return du, dp
 
 
@@ -478,11 +485,12 @@ def _touches(n_rows, indptr, indices, flag):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _laplacian(pr, f):
-    out = np.zeros(pr.n_rows)
-    for i in range(pr.n_rows):
+    n_rows, indptr, indices, fk = pr.n_rows, pr.indptr, pr.indices, pr.fk
+    out = np.zeros(n_rows)
+    for i in range(n_rows):
         s = 0.0
-        for k in range(pr.indptr[i], pr.indptr[i + 1]):
-            s = tm.laplacian_pair(s, pr.fk[k], f[pr.indices[k]] - f[i])
+        for k in range(indptr[i], indptr[i + 1]):
+            s = tm.laplacian_pair(s, fk[k], f[indices[k]] - f[i])
         out[i] = s
     return out
 
@@ -497,28 +505,30 @@ def laplacian(nb, f):
 def _ppe_blocks(pr, lay, rhs_source, moment, grad_ref, with_moment):
     """The kernel of :func:`ppe_blocks` (see there): the writer of
     :mod:`sph_petsc.sph.blocks` fed with the pair coefficients, row by row."""
-    kind = pr.kind
-    full = lay.fixed_diag > 0.0
-    dblk, oblk, rhs = blocks.allocate(kind, lay, pr.n_rows, pr.indptr, pr.indices)
+    kind, n_rows, indptr, indices, fk, vol = pr.kind, pr.n_rows, pr.indptr, pr.indices, pr.fk, pr.vol
+    row, own_num, fixed_diag, dirichlet, first, last = lay
+    full = fixed_diag > 0.0
+    (di, dj, da), (oi, oj, oa), rhs = blocks.allocate(kind, row, full, first, last, n_rows, indptr, indices)
     r_i = 0
-    for i in range(pr.n_rows):
-        own = lay.own_num[i] - lay.first
-        if lay.row[i] < 0:
+    for i in range(n_rows):
+        own = own_num[i] - first
+        if row[i] < 0:
             if full:
-                blocks.identity_row(dblk, rhs, r_i, own, lay, i)
+                blocks.identity_row(di, dj, da, rhs, r_i, own, fixed_diag, dirichlet[i])
                 r_i += 1
             continue
-        st = blocks.row_start(dblk, oblk, r_i)
-        for k in range(pr.indptr[i], pr.indptr[i + 1]):
-            j = pr.indices[k]
+        st = blocks.row_start(di, oi, r_i)
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
             if tm.laplacian_couples(kind[i], kind[j]):
-                st = blocks.row_entry(dblk, oblk, st, own, lay, j, tm.laplacian_coefficient(pr.vol, pr.fk[k]))
-        known = blocks.row_end(dblk, oblk, st, r_i, own)
+                st = blocks.row_entry(dj, da, oj, oa, st, own, first, last, row[j], tm.laplacian_coefficient(vol, fk[k]),
+                                      dirichlet, j)
+        known = blocks.row_end(di, dj, da, oi, oj, oa, st, r_i, own)
         fluid_moment = with_moment and kind[i] != WALL
         mg = tm.moment_term(moment, grad_ref, i) if fluid_moment else 0.0
-        rhs[r_i] = tm.row_rhs(pr.vol, rhs_source[i], known, mg, fluid_moment)
+        rhs[r_i] = tm.row_rhs(vol, rhs_source[i], known, mg, fluid_moment)
         r_i += 1
-    return dblk, oblk, rhs
+    return (di, dj, da), (oi, oj, oa), rhs
 
 
 def ppe_blocks(nb, row, dirichlet, rhs_source, first, last, own_num=None, fixed_diag=0.0, grad_ref=None):

@@ -11,6 +11,10 @@ pass, what the tests check against exact results) and the fused stage passes
 (:mod:`sph_petsc.sph.fused`, several sums in one loop over a row's neighbours) are written
 with these functions, so a formula is changed in one place.  Vectors are (x, y, z) tuples,
 z = 0 in 2D (``three`` False).
+
+The terms take plain arrays, and the passes unpack their bundles once, before the loops:
+an array read as a bundle's field inside a loop costs Numba a reference count per access
+(a pass 1.5 times slower, measured with Numba 0.56).
 """
 
 from typing import NamedTuple
@@ -20,7 +24,12 @@ from numba import njit
 
 from ..core.particles import FLUID
 
-_TERM = dict(cache=True, inline="always", fastmath=True, error_model="numpy")
+# A row term, and a pair term of scalars only, is inlined into the pass (Numba IR); a pair
+# term that reads arrays is an ordinary call, which LLVM inlines: an inlined function's
+# array arguments are new references, counted on every pair (a pass up to 7 times slower
+# with Numba 0.56), a call's are borrowed.
+_ROW = dict(cache=True, inline="always", fastmath=True, error_model="numpy")
+_PAIR = dict(cache=True, fastmath=True, error_model="numpy")
 
 
 class Pairs(NamedTuple):
@@ -71,14 +80,21 @@ ZERO9 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 # -- pair geometry ----------------------------------------------------------------------
-@njit(**_TERM)
-def r_ij(x, i, j, three):
-    """r_ij = x_i - x_j as a tuple."""
-    return x[i, 0] - x[j, 0], x[i, 1] - x[j, 1], (x[i, 2] - x[j, 2] if three else 0.0)
+@njit(**_ROW)
+def point(x, i, three):
+    """x_i as a tuple, read once per row."""
+    return x[i, 0], x[i, 1], (x[i, 2] if three else 0.0)
+
+
+@njit(**_ROW)
+def r_ij(xi, x, j, three):
+    """r_ij = x_i - x_j as a tuple (``xi``: :func:`point`).  Inlined: as a call that reads
+    x_i itself it costs a pass 17 %."""
+    return xi[0] - x[j, 0], xi[1] - x[j, 1], (xi[2] - x[j, 2] if three else 0.0)
 
 
 # -- gradient ---------------------------------------------------------------------------
-@njit(**_TERM)
+@njit(**_ROW)
 def gradient_pair(s, df, gk, r, three):
     """Pair term of the kernel-corrected gradient (Bonet & Lok 1999):
 
@@ -90,36 +106,37 @@ def gradient_pair(s, df, gk, r, three):
     return s[0] + g * r[0], s[1] + g * r[1], (s[2] + g * r[2] if three else 0.0)
 
 
-@njit(**_TERM)
-def corrected(L, s, three):
-    """L_i s: the kernel correction applied once to a row's sum (``L`` = lmat[i])."""
+@njit(**_ROW)
+def corrected(lmat, i, s, three):
+    """L_i s: the kernel correction applied once to a row's sum."""
+    L = lmat[i]
     return (L[0, 0] * s[0] + L[0, 1] * s[1] + (L[0, 2] * s[2] if three else 0.0),
             L[1, 0] * s[0] + L[1, 1] * s[1] + (L[1, 2] * s[2] if three else 0.0),
             (L[2, 0] * s[0] + L[2, 1] * s[1] + L[2, 2] * s[2]) if three else 0.0)
 
 
-@njit(**_TERM)
-def gradient_row(pr, f, lmat, i):
+@njit(**_ROW)
+def gradient_row(x, indptr, indices, gk, f, lmat, i):
     """G f_i of :func:`gradient_pair` for row i, as a tuple."""
-    x = pr.x
     three = x.shape[1] == 3
     s = ZERO3
-    for k in range(pr.indptr[i], pr.indptr[i + 1]):
-        j = pr.indices[k]
-        s = gradient_pair(s, f[j] - f[i], pr.gk[k], r_ij(x, i, j, three), three)
-    return corrected(lmat[i], s, three)
+    xi = point(x, i, three)
+    for k in range(indptr[i], indptr[i + 1]):
+        j = indices[k]
+        s = gradient_pair(s, f[j] - f[i], gk[k], r_ij(xi, x, j, three), three)
+    return corrected(lmat, i, s, three)
 
 
-@njit(**_TERM)
-def pressure_acceleration_row(pr, p, lmat, i, rho):
+@njit(**_ROW)
+def pressure_acceleration_row(x, indptr, indices, gk, p, lmat, i, rho):
     """-(1/rho) G p_i of row i (:func:`sph_petsc.sph.operators.pressure_acceleration`), a tuple."""
-    three = pr.x.shape[1] == 3
-    g = gradient_row(pr, p, lmat, i)
+    three = x.shape[1] == 3
+    g = gradient_row(x, indptr, indices, gk, p, lmat, i)
     return -g[0] / rho, -g[1] / rho, (-g[2] / rho if three else 0.0)
 
 
 # -- Laplacian, viscosity -------------------------------------------------------------
-@njit(**_TERM)
+@njit(**_ROW)
 def laplacian_pair(s, fk, df):
     """Pair term of the Brookshaw/Cleary pair Laplacian (seed eq. 15),
 
@@ -129,7 +146,7 @@ def laplacian_pair(s, fk, df):
     return s + fk * df
 
 
-@njit(**_TERM)
+@njit(**_PAIR)
 def viscous_pair(a, fk, u, i, j, three):
     """Pair term of nu lap u_i by the laminar form of Morris, Fox & Zhu (1997):
 
@@ -143,18 +160,18 @@ def viscous_pair(a, fk, u, i, j, three):
             laplacian_pair(a[2], fk, u[j, 2] - u[i, 2]) if three else 0.0)
 
 
-@njit(**_TERM)
-def viscous_row(pr, u, i, nu):
+@njit(**_ROW)
+def viscous_row(indptr, indices, fk, u, i, nu):
     """nu lap u_i of :func:`viscous_pair` for row i, a tuple."""
-    three = pr.x.shape[1] == 3
+    three = u.shape[1] == 3
     a = ZERO3
-    for k in range(pr.indptr[i], pr.indptr[i + 1]):
-        a = viscous_pair(a, pr.fk[k], u, i, pr.indices[k], three)
+    for k in range(indptr[i], indptr[i + 1]):
+        a = viscous_pair(a, fk[k], u, i, indices[k], three)
     return nu * a[0], nu * a[1], (nu * a[2] if three else 0.0)
 
 
 # -- divergence -------------------------------------------------------------------------
-@njit(**_TERM)
+@njit(**_PAIR)
 def velocity_gradient_pair(m, gk, r, u, i, j, three):
     """Pair term of the velocity-gradient tensor
 
@@ -174,8 +191,8 @@ def velocity_gradient_pair(m, gk, r, u, i, j, three):
     return (m[0] + dux * gx, m[1] + dux * gy, m[2], m[3] + duy * gx, m[4] + duy * gy, m[5], m[6], m[7], m[8])
 
 
-@njit(**_TERM)
-def divergence_of(L, m, three):
+@njit(**_ROW)
+def divergence_of(lmat, i, m, three):
     """Kernel-corrected divergence, exact for linear fields, from the row's tensor M of
     :func:`velocity_gradient_pair`:
 
@@ -185,26 +202,27 @@ def divergence_of(L, m, three):
     consistent in the interior and next to walls and the free surface, and uses the same
     L_i as the pressure gradient, so that div(grad) matches the PPE Laplacian for smooth
     fields."""
+    L = lmat[i]
     d = L[0, 0] * m[0] + L[0, 1] * m[1] + L[1, 0] * m[3] + L[1, 1] * m[4]
     if three:
         d += L[0, 2] * m[2] + L[1, 2] * m[5] + L[2, 0] * m[6] + L[2, 1] * m[7] + L[2, 2] * m[8]
     return d
 
 
-@njit(**_TERM)
-def velocity_gradient_row(pr, u, i):
+@njit(**_ROW)
+def velocity_gradient_row(x, indptr, indices, gk, u, i):
     """The tensor M of :func:`velocity_gradient_pair` for row i."""
-    x = pr.x
     three = x.shape[1] == 3
     m = ZERO9
-    for k in range(pr.indptr[i], pr.indptr[i + 1]):
-        j = pr.indices[k]
-        m = velocity_gradient_pair(m, pr.gk[k], r_ij(x, i, j, three), u, i, j, three)
+    xi = point(x, i, three)
+    for k in range(indptr[i], indptr[i + 1]):
+        j = indices[k]
+        m = velocity_gradient_pair(m, gk[k], r_ij(xi, x, j, three), u, i, j, three)
     return m
 
 
 # -- the PPE's rows: coefficients and source ------------------------------------------
-@njit(**_TERM)
+@njit(**_ROW)
 def laplacian_couples(kind_i, kind_j):
     """Whether particles i and j share a PPE coefficient: not two walls.  A wall row couples
     to fluid particles only: it is the symmetric, implicit form of a wall pressure
@@ -212,7 +230,7 @@ def laplacian_couples(kind_i, kind_j):
     return kind_i == FLUID or kind_j == FLUID
 
 
-@njit(**_TERM)
+@njit(**_ROW)
 def laplacian_coefficient(vol, fk):
     """The PPE's pair weight a_ij = V_i V_j F_ij of A = -V_i lap (``fk`` = V_j F_ij):
 
@@ -224,13 +242,13 @@ def laplacian_coefficient(vol, fk):
     return vol * fk
 
 
-@njit(**_TERM)
+@njit(**_ROW)
 def fluid_source(div, rho, dt):
     """The PPE source (per unit volume) of a fluid row: -(rho/dt) div u*_i (seed eq. 14)."""
     return -(rho / dt) * div
 
 
-@njit(**_TERM)
+@njit(**_ROW)
 def density_relaxation(density_i, rho, dt, rx):
     """The density relaxation's part of a fluid row's source (Asai et al. 2012),
 
@@ -245,7 +263,7 @@ def density_relaxation(density_i, rho, dt, rx):
     return -(rho * rx.rate / dt * dev)
 
 
-@njit(**_TERM)
+@njit(**_PAIR)
 def wall_rhs_pair(force, r, fk, rho, p_i, p_j, j, three):
     """Pair term of the right-hand side (per unit volume) of a wall row w of the PPE.
 
@@ -271,7 +289,7 @@ def wall_rhs_pair(force, r, fk, rho, p_i, p_j, j, three):
     return fk * (rho * fr - p_i + p_j)
 
 
-@njit(**_TERM)
+@njit(**_ROW)
 def moment_term(moment, grad, i):
     """m_i . G p_i of the linear-consistency correction of the pair Laplacian: the
     source gets -V_i m_i . G p_n.
@@ -291,7 +309,7 @@ def moment_term(moment, grad, i):
     return mg
 
 
-@njit(**_TERM)
+@njit(**_ROW)
 def row_rhs(vol, src, known, mg, with_moment):
     """b_i = V_i src_i + sum_{j Dirichlet} a_ij p_j (``known``, from the row writer)
     - V_i m_i . G p_i (``with_moment``)."""
@@ -302,7 +320,7 @@ def row_rhs(vol, src, known, mg, with_moment):
 
 
 # -- guards -------------------------------------------------------------------------------
-@njit(**_TERM)
+@njit(**_ROW)
 def wall_contact_row(x, v, i, near, n_near):
     """The wall-contact guard on row i of ``v`` (modified in place), over the wall
     particles ``near[:n_near]`` closer than the contact radius; returns the contacts.
@@ -332,7 +350,7 @@ def wall_contact_row(x, v, i, near, n_near):
     return hits
 
 
-@njit(**_TERM)
+@njit(**_PAIR)
 def collision_pair(u, i, j, r, r2, c_r, three):
     """The fluid-fluid collision of MPS codes (Lee et al. 2011) for one close fluid pair:
     when it approaches, (u_i - u_j) . n < 0 with n = r_ij / r, particle i receives
@@ -353,7 +371,7 @@ def collision_pair(u, i, j, r, r2, c_r, three):
     return vn < 0.0, -c_r * vn / rr
 
 
-@njit(**_TERM)
+@njit(**_ROW)
 def shift_row(grad_c, u, i, surface_i, h, dt, coeff, dr):
     """Particle shifting displacement of fluid row i (Lind, Xu, Stansby & Rogers 2012),
     written into ``dr[i]``:
@@ -381,8 +399,8 @@ def shift_row(grad_c, u, i, surface_i, h, dt, coeff, dr):
             dr[i, d] -= dn * grad_c[i, d] / g2
 
 
-@njit(**_TERM)
-def shift_correction_row(pr, lmat, u, p, dr, i, correct_p, du, dp):
+@njit(**_ROW)
+def shift_correction_row(x, indptr, indices, gk, lmat, u, p, dr, i, correct_p, du, dp):
     """First-order Taylor correction of the flow variables of shifted row i (Lind, Xu,
     Stansby & Rogers 2012, eq. 23; Xu, Stansby & Laurence 2009), added to ``du[i]`` and
     (where ``correct_p``) ``dp[i]``:
@@ -392,16 +410,16 @@ def shift_correction_row(pr, lmat, u, p, dr, i, correct_p, du, dp):
     with the kernel-corrected gradients (grad f_i = L_i sum_j V_j (f_j - f_i) grad_i W_ij:
     the tensor of :func:`velocity_gradient_pair` and :func:`gradient_pair`, over fluid and
     wall neighbours): du_a = sum_c (L_i^T dr_i)_c M_ac."""
-    x = pr.x
     dim = x.shape[1]
     three = dim == 3
     m = ZERO9
     s = ZERO3
-    for k in range(pr.indptr[i], pr.indptr[i + 1]):
-        j = pr.indices[k]
-        r = r_ij(x, i, j, three)
-        m = velocity_gradient_pair(m, pr.gk[k], r, u, i, j, three)
-        s = gradient_pair(s, p[j] - p[i], pr.gk[k], r, three)
+    xi = point(x, i, three)
+    for k in range(indptr[i], indptr[i + 1]):
+        j = indices[k]
+        r = r_ij(xi, x, j, three)
+        m = velocity_gradient_pair(m, gk[k], r, u, i, j, three)
+        s = gradient_pair(s, p[j] - p[i], gk[k], r, three)
     for c in range(dim):   # (L_i^T dr)_c = sum_e dr_e L_ec, then dot with the gradients
         t = 0.0
         for e in range(dim):
