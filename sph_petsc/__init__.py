@@ -1,11 +1,45 @@
 """sph_petsc: MPI-parallel incompressible SPH (SMAC-SPH projection) with a PETSc PPE solve.
 
-Pipeline: cli -> simulation -> scheme (predictor -> PPE -> corrector) -> operators -> kernels,
-with decomposition (MPI slabs), neighbors, boundary, output and probes beside it; ppe.py
-turns local CSR arrays into a PETSc MPIAIJ system and knows nothing of SPH.
+Layers (docs/architecture.md): core/ and config/; sph/ (kernels, neighbours, the SPH terms
+and the compiled passes), parallel/ (slabs, halo, the PETSc PPE), io/; physics/ (the SMAC
+scheme, the time stepper, tank motion); run/ (the time loop) and post/; cli.
 """
 
+import hashlib
+import os
+import sys
+
 __version__ = "0.3.1"
+
+
+def _numba_cache_dir():
+    """Numba's on-disk cache in a directory named by a hash of the compiled sources.
+
+    Numba keys a cached kernel by its own file's modification time only, so a kernel that
+    inlines a term from another module (``sph/fused.py`` from ``sph/terms.py``) would load
+    stale machine code after an edit of that module alone (a ``git pull`` that changes only
+    it).  A directory per hash of every module that holds or feeds a kernel makes any edit
+    start a fresh cache.  A ``NUMBA_CACHE_DIR`` set by the user is kept; one this function
+    set in a parent process (of another checkout, say) is recomputed."""
+    ours = os.environ.get("SPH_PETSC_NUMBA_CACHE_DIR")
+    if "NUMBA_CACHE_DIR" in os.environ and os.environ["NUMBA_CACHE_DIR"] != ours:
+        return
+    here = os.path.dirname(os.path.abspath(__file__))
+    h = hashlib.sha1()
+    for sub in ("sph", "core"):
+        d = os.path.join(here, sub)
+        for name in sorted(os.listdir(d)):
+            if name.endswith(".py"):
+                with open(os.path.join(d, name), "rb") as fh:
+                    h.update(name.encode() + fh.read())
+    path = os.path.join(here, "__pycache__", "numba-" + h.hexdigest()[:16])
+    os.environ["NUMBA_CACHE_DIR"] = os.environ["SPH_PETSC_NUMBA_CACHE_DIR"] = path
+    config = sys.modules.get("numba.core.config")
+    if config is not None:   # numba imported first: it has read the environment already
+        config.CACHE_DIR = path
+
+
+_numba_cache_dir()
 
 
 def version():

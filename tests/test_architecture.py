@@ -134,3 +134,42 @@ def test_the_warm_up_stand_ins_implement_the_declared_interfaces():
                 have = list(inspect.signature(getattr(cls, m)).parameters)[1:]
                 assert len(have) == len(want) or any(p.startswith("*") for p in map(str, inspect.signature(
                     getattr(cls, m)).parameters.values())), (cls.__name__, m, have, want)
+
+
+def test_the_numba_cache_is_keyed_by_the_compiled_sources(tmp_path, monkeypatch):
+    """A kernel that inlines a term of another module must not load stale machine code after
+    an edit of that module alone (Numba keys its cache by the kernel's own file): the cache
+    directory is named by a hash of sph/ and core/, it is in force for the kernels, and it
+    changes when any of those files changes."""
+    import importlib
+    import shutil
+
+    from sph_petsc.sph import fused
+
+    here = os.environ["NUMBA_CACHE_DIR"]
+    assert here == os.environ["SPH_PETSC_NUMBA_CACHE_DIR"] and os.path.basename(here).startswith("numba-")
+    assert fused.predict.serial._cache._cache_path.startswith(here)
+    import numba.core.config
+
+    # the copies below set these: put them back afterwards
+    monkeypatch.setenv("NUMBA_CACHE_DIR", here)
+    monkeypatch.setenv("SPH_PETSC_NUMBA_CACHE_DIR", here)
+    monkeypatch.setattr(numba.core.config, "CACHE_DIR", numba.core.config.CACHE_DIR)
+    copy = tmp_path / "sph_petsc"
+    for sub in ("sph", "core"):
+        shutil.copytree(os.path.join(PKG, sub), copy / sub, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(os.path.join(PKG, "__init__.py"), copy / "__init__.py")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(__import__("sys").modules, "sph_petsc")
+
+    def cache_dir():
+        importlib.import_module("sph_petsc")
+        d = os.environ["NUMBA_CACHE_DIR"]
+        monkeypatch.delitem(__import__("sys").modules, "sph_petsc")
+        return d
+
+    same = cache_dir()
+    assert os.path.basename(same) == os.path.basename(here)
+    with open(copy / "sph" / "terms.py", "a") as fh:
+        fh.write("\n# an edit\n")
+    assert os.path.basename(cache_dir()) != os.path.basename(here)

@@ -159,28 +159,42 @@ def test_first_impact_arrival_and_impulse():
 
 @pytest.mark.serial_only
 def test_a_short_2d_impact_gives_loads_within_its_ladder(tmp_path):
-    """Buchner's 2D dam break at its coarsest level (H/30, 1.9 s, about 15 s): the P1 sensor's
-    sampled peak and impulse, against the experiment, lie within the spread of the ladder
-    recorded in bench/results/buchner.json (H/30, H/60, H/120), widened by half the spread
-    on each side: a change of the scheme that moves the impact load shows here."""
+    """Buchner's 2D dam break at its coarsest level (H/30, 1.9 s): the P1 sensor's sampled
+    peak and impulse against the experiment lie within the spread of the ladder recorded in
+    bench/results/buchner.json (H/30, H/60, H/120), widened by half the spread on each side:
+    a change of the scheme that moves the impact load shows here.
+
+    An impact's peak in one run is one draw from a wide distribution: a change far below the
+    discretisation error (the PPE tolerance), or another CPU's rounding, moves it by tens of
+    per cent while the impulse stays within a few (docs/validation.md).  So the test runs a
+    3-member ensemble whose members differ only in the PPE tolerance (1e-7, 1e-8, 1e-9, as
+    ``bench headline --rtols`` does), compares the members' median, and widens the band of
+    each quantity by the ensemble's own spread (max - min), the measured width of a draw."""
     import json
 
     from conftest import ROOT
 
     with open(os.path.join(ROOT, "bench", "results", "buchner.json")) as fh:
         ladder = [runs[0] for runs in json.load(fh).values()]
-    out = tmp_path / "buchner"
-    r = run_cli([os.path.join(CASES, "dam_break_buchner_2d.yaml"), "--out", str(out), "--quiet",
-                 "--set", "particles.spacing=0.02", "--set", "output.snapshots=false"], ranks=2)
-    assert r.returncode == 0, r.stderr
-    assert an.summary(str(out))["config"]["particles"]["spacing"] == 0.02
-    rec = an.sensor_record(str(out))
-    t, p = an.bin_means(rec["t"], rec["p_P1"], 1000.0)
     h, g = 0.6, 9.81   # bench/buchner.py's measure: p / rho g H against t sqrt(g / H), over the record's span
     ref = an.reference_points(os.path.join(ROOT, "bench", "data", "dambreak2d_buchner2002_wallpressure_P1.csv"))
-    got = {f"P1_{k}": v for k, v in an.record_vs_experiment(t * math.sqrt(g / h), p / (1000.0 * g * h), *ref).items()}
+    members = []
+    for rtol in ("1e-7", "1e-8", "1e-9"):
+        out = tmp_path / f"buchner_{rtol}"
+        r = run_cli([os.path.join(CASES, "dam_break_buchner_2d.yaml"), "--out", str(out), "--quiet",
+                     "--set", "particles.spacing=0.02", "--set", "output.snapshots=false",
+                     "--set", f"solver.rtol={rtol}"], ranks=2)
+        assert r.returncode == 0, r.stderr
+        cfg = an.summary(str(out))["config"]
+        assert cfg["particles"]["spacing"] == 0.02 and cfg["solver"]["rtol"] == float(rtol)
+        rec = an.sensor_record(str(out))
+        t, p = an.bin_means(rec["t"], rec["p_P1"], 1000.0)
+        members.append({f"P1_{k}": v for k, v in
+                        an.record_vs_experiment(t * math.sqrt(g / h), p / (1000.0 * g * h), *ref).items()})
     for key in ("P1_peak_ratio", "P1_impulse_ratio"):
         values = [run[key] for run in ladder]
+        draws = [m[key] for m in members]
         lo, hi = min(values), max(values)
-        half = 0.5 * (hi - lo)
-        assert lo - half <= got[key] <= hi + half, (key, got[key], values)
+        half, spread = 0.5 * (hi - lo), max(draws) - min(draws)
+        median = float(np.median(draws))
+        assert lo - half - spread <= median <= hi + half + spread, (key, draws, values)
