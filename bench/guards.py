@@ -43,7 +43,7 @@ VARIANTS = {
     "no fluid collision": ["physics.fluid_contact=0"],
     "no wall contact": ["physics.wall_contact=0"],
     "no solid gap": ["physics.solid_gap=0"],
-    # the collision as a rate (scheme.SMACScheme.collision_share): at the default step and at half of it
+    # the collision as a rate (physics.guards.ContactGuards.collision_share): at the default step and at half of it
     "collision as a rate": ["physics.fluid_contact_time=0.25"],
     "collision as a rate, half step": ["physics.fluid_contact_time=0.25", "time.cfl=0.125"],
 }

@@ -152,13 +152,13 @@ def test_collision_as_a_rate_is_dt_consistent():
 
     dam = os.path.join(CASES, "dam_break_2d.yaml")
     per_step = SMACScheme(load_case(dam), _NoHalo(), _NoSolve(), _no_phases)
-    assert per_step.collision_share(1e-3) == per_step.collision_share(1e-6) == 1.0
+    assert per_step.contact_guards.collision_share(1e-3) == per_step.contact_guards.collision_share(1e-6) == 1.0
     case = load_case(dam, ["physics.fluid_contact_time=0.25"])
     rate = SMACScheme(case, _NoHalo(), _NoSolve(), _no_phases)
     tau = 0.25 * case.particles.h / math.sqrt(2 * case.fluid.gravity * case.fill.depth)
-    assert rate.collision_share(2 * tau) == 1.0
-    assert rate.collision_share(tau / 2) == pytest.approx(0.5)
-    assert rate.collision_share(tau / 4) / (tau / 4) == pytest.approx(rate.collision_share(tau / 2) / (tau / 2))
+    assert rate.contact_guards.collision_share(2 * tau) == 1.0
+    assert rate.contact_guards.collision_share(tau / 2) == pytest.approx(0.5)
+    assert rate.contact_guards.collision_share(tau / 4) / (tau / 4) == pytest.approx(rate.contact_guards.collision_share(tau / 2) / (tau / 2))
     # two particles closing at 1 m/s within the contact radius: du scales with the share
     x = np.array([[0.0, 0.0], [0.005, 0.0]])
     u = np.array([[0.5, 0.0], [-0.5, 0.0]])

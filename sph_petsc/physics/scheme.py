@@ -60,7 +60,6 @@ at every move, after the particles' own (:mod:`sph_petsc.physics.gate`).
 
 from __future__ import annotations
 
-import math
 import time
 from contextlib import nullcontext
 from dataclasses import dataclass
@@ -69,8 +68,9 @@ from typing import NamedTuple
 import numpy as np
 from ..sph import boundary, fused, operators as op
 from ..sph.blocks import Layout
-from ..sph.terms import Fluid, Form, Guards, Relaxation
+from ..sph.terms import Fluid, Form, Relaxation
 from .gate import LiftingGate
+from .guards import ContactGuards
 from .motion import TankMotion
 from .solver_defaults import reuse_steps
 from ..sph.neighbors import NeighbourSearch, cell_order
@@ -175,10 +175,7 @@ class SMACScheme:
         self.projection = PROJECTIONS[phys.projection]()
         self.n0 = boundary.full_lattice_density(self.dim, self.dx, k.h, k.alpha)
         self.neighbours = NeighbourSearch(k.support)
-        # how often each guard acted, in particle-steps (summary.json): solid-face
-        # constraint, wall-contact guard (on u_{n+1}), fluid-fluid collision, and the collisions
-        # weighted by the share of the impulse applied (collision_share; equal unless as a rate)
-        self.guard_counts = {"solid_contacts": 0, "wall_contacts": 0, "fluid_collisions": 0, "collision_impulses": 0.0}
+        self.contact_guards = ContactGuards(case, k.h, self.comm)   # the guards' parameters and counts
         # with a reused preconditioner the PPE keeps one row per owned particle, so that its
         # size changes only when particles migrate (see operators.ppe_rows)
         self.full_layout = reuse_steps(case.solver.pc_reuse, case.dim) > 0
@@ -326,37 +323,16 @@ class SMACScheme:
     def guards(self, nb, code, u_new, dt):
         """The fluid-fluid collision and the wall contact on u_{n+1}, and the shift
         (fused.guards_and_shift); returns (u_{n+1} on the owned rows, shift or None)."""
-        phys, dx = self.case.physics, self.dx
+        phys = self.case.physics
         if phys.fluid_contact > 0:   # the collision reads u_{n+1} on the ghosts
             with self.phases("halo"):
                 self.decomp.update_ghosts(u_new)
-        share = self.collision_share(dt)
-        with self.phases("operators"):   # c = (1 + e) / 2 scaled by the share: e' = share (1 + e) - 1
+        share = self.contact_guards.collision_share(dt)
+        with self.phases("operators"):
             u, dr, collisions, contacts = fused.guards_and_shift(
-                nb.geo.pairs, u_new, code == boundary.DIRICHLET, nb.geo.grad_c,
-                Guards(phys.fluid_contact * dx, phys.restitution if share == 1.0 else share * (1.0 + phys.restitution) - 1.0,
-                       phys.wall_contact * dx, self.kernel.h, phys.shifting), dt)
-        self.guard_counts["fluid_collisions"] += collisions
-        self.guard_counts["collision_impulses"] = self.guard_counts.get("collision_impulses", 0.0) + share * collisions
-        self.guard_counts["wall_contacts"] += contacts
+                nb.geo.pairs, u_new, code == boundary.DIRICHLET, nb.geo.grad_c, self.contact_guards.parameters(share), dt)
+        self.contact_guards.counted(collisions, contacts, share)
         return u, (dr if phys.shifting > 0 else None)
-
-    def collision_share(self, dt):
-        """The share of the fluid-fluid collision's impulse applied in a step of dt.
-
-        Per step (``physics.fluid_contact_time`` = 0, the MPS form of Lee et al. 2011): 1,
-        so a pair that stays within the contact radius gets the whole impulse every step,
-        and halving dt doubles the impulse per second.  As a rate: min(1, dt / tau), so that
-        a pair's approach speed is removed at the rate 1 / tau whatever the step, with
-        tau = k h / sqrt(2 g depth), the time a particle at the free-fall speed of the water
-        column takes to cross k h (k = 0.25 is the advective step limit's C h / |u| at the
-        default CFL and that speed).  A case constant: every rank and step size agrees."""
-        k = self.case.physics.fluid_contact_time
-        if k <= 0:
-            return 1.0
-        g, depth = self.case.fluid.gravity, self.case.fill.depth
-        tau = k * self.kernel.h / math.sqrt(2.0 * g * depth) if g > 0 else math.inf
-        return min(1.0, dt / tau)
 
     def shift_correction(self, parts, nb, code, u_new, pressure, dr):
         """Taylor correction of u and p of the shifted particles (Lind et al. 2012, eq. 23):
@@ -382,9 +358,7 @@ class SMACScheme:
             parts.x[fluid] += dt * u_new[fluid]
             if dr is not None:
                 parts.x += dr
-            if self.case.physics.solid_gap > 0:
-                self.guard_counts["solid_contacts"] += boundary.keep_out_of_solids(self.case, parts.x, parts.u, fluid,
-                                                                   self.case.physics.solid_gap * self.dx)
+            self.contact_guards.keep_out_of_solids(parts, fluid)
         return parts
 
     # -- the step ----------------------------------------------------------------------

@@ -26,7 +26,6 @@ from ..parallel.ppe import PPESolver, SolverError
 from ..physics.scheme import SMACScheme
 from ..physics.solver_defaults import reuse_steps
 from ..core.runstate import RunState
-from ..core.state import per_rank
 from ..physics.timestep import TimeStepper
 from ..core.timing import Phases
 
@@ -135,7 +134,7 @@ class Simulation:
         for m in self.monitors:   # the output streams the steps land on
             self.stepper.schedule(m.schedule)
         # what carries state across a checkpoint (sph_petsc.core.state), in the order it is restored
-        self.components = [self.decomp, _GuardCounts(self.scheme, comm), self.phases, self.ppe, self.stepper,
+        self.components = [self.decomp, self.scheme.contact_guards, self.phases, self.ppe, self.stepper,
                            *self.monitors]
         self.parts = parts if self.resume is None else self._restore(self.resume)
         self.max_rank_owned = comm.allreduce(self.parts.n_owned, op=MPI.MAX)   # no rank holds the whole case
@@ -393,19 +392,3 @@ class Simulation:
         self.ppe.destroy()
         return summary
 
-
-class _GuardCounts:
-    """The scheme's guard counts under the state interface (sph_petsc.core.state): per rank
-    in a checkpoint, summed over the ranks in the summary."""
-
-    def __init__(self, scheme, comm):
-        self.scheme, self.comm = scheme, comm
-
-    def state(self):
-        return {"guard_counts": self.comm.allgather(dict(self.scheme.guard_counts))}
-
-    def restore(self, state, same_ranks):
-        self.scheme.guard_counts = per_rank(state["guard_counts"], self.comm.Get_rank(), same_ranks)
-
-    def summary(self):
-        return {k: self.comm.allreduce(v, op=MPI.SUM) for k, v in self.scheme.guard_counts.items()}
