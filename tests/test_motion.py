@@ -148,6 +148,21 @@ def test_bad_motion_files_are_one_line_errors(tmp_path, text, message):
     assert e.value.key == "motion.file" and message in str(e.value) and "\n" not in str(e.value)
 
 
+def test_a_bad_motion_file_stops_a_run_from_python_before_anything_is_written(tmp_path):
+    """The motion file is read where the motion is made; a run started from Python
+    (runner.run, not the CLI's preflight) refuses it too, before its run directory exists."""
+    from sph_petsc.run.runner import run
+
+    path = tmp_path / "rec.csv"
+    path.write_text("t,x\n0,0\n0.5,0\n")   # too short for t_end
+    case = load_case(SLOSH, ["motion.type=file", f"motion.file={path}", "motion.amplitude=0"])
+    out = tmp_path / "run"
+    with pytest.raises(ConfigError) as e:
+        run(case, str(out))
+    assert e.value.key == "motion.file" and "too short" in str(e.value)
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("sets,key", [
     (["motion.roll={amplitude: 1, period: 1}", "motion.type=harmonic"], "motion.roll"),   # 2D has no roll
     (["motion.type=none", "motion.pitch={amplitude: 1, period: 1}"], "motion.pitch"),

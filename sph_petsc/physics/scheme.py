@@ -159,7 +159,7 @@ class SMACScheme:
     """The SMAC step's stages (module docstring) on a halo and a PPE solver
     (:mod:`sph_petsc.parallel.protocols`)."""
 
-    def __init__(self, case, decomposition: Halo, ppe: PressureSolver, phases):
+    def __init__(self, case, decomposition: Halo, ppe: PressureSolver, phases, motion=None):
         self.case = case
         self.decomp = decomposition
         self.ppe = ppe
@@ -182,7 +182,7 @@ class SMACScheme:
         self.fixed_diag = boundary.interior_diagonal(self.dim, self.dx, k.h, k.alpha, k.eta2) \
             if self.full_layout else 0.0
         self.gate = LiftingGate(case)
-        self.motion = TankMotion(case)
+        self.motion = motion if motion is not None else TankMotion(case)   # (it reads a motion file)
 
     def body_force(self, t, x, u):
         """The body force of the tank frame per particle at positions x, velocities u:
@@ -403,7 +403,7 @@ class SMACScheme:
         no phase timing), on a copy of ``parts``."""
         from copy import deepcopy
 
-        SMACScheme(self.case, _NoHalo(), _NoSolve(), _no_phases).step(deepcopy(parts), 0.0, 1e-3)
+        SMACScheme(self.case, _NoHalo(), _NoSolve(), _no_phases, self.motion).step(deepcopy(parts), 0.0, 1e-3)
 
 
 class _NoSolve:

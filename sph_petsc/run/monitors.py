@@ -57,7 +57,7 @@ class StepView(NamedTuple):
     parts: object                    # the owned particles (sph_petsc.core.particles.Particles)
     iterations: int                  # the step's CG iterations
     limit: str                       # what limited dt ("fixed" for a fixed step)
-    due: frozenset                   # the output streams due now
+    due: list                        # the output streams due now
     t_loop: float                    # the segment's time loop started at (perf_counter)
     fresh: bool                      # not resumed from a checkpoint
 

@@ -23,6 +23,7 @@ from .monitors import MONITORS, RunContext, StepView
 from ..io.output import OutputError, check_writes, reset_writes, write_summary
 from ..core.particles import Particles
 from ..parallel.ppe import PPESolver, SolverError
+from ..physics.motion import TankMotion
 from ..physics.scheme import SMACScheme
 from ..physics.solver_defaults import reuse_steps
 from ..core.runstate import RunState
@@ -106,6 +107,8 @@ class Simulation:
         self.resume = Checkpoint(resume) if isinstance(resume, str) else resume
         self.stop = stop
         self.stop_again = False   # a second stop signal was seen (any rank): _stop_here stops at once
+        # the tank's motion first: a bad motion file is a ConfigError before anything is written
+        self.motion = TankMotion(case)
         if self.rank == 0:
             os.makedirs(out_dir, exist_ok=True)
         comm.Barrier()
@@ -126,7 +129,7 @@ class Simulation:
         n_all = self.rs.n_fluid + self.rs.n_wall
         s = case.solver   # the solver's defaults depend on the dimension and the size (ppe.boomeramg_defaults)
         self.ppe = PPESolver(comm, s.rtol, s.max_it, s.petsc_options, reuse_steps(s.pc_reuse, case.dim), case.dim, n_all)
-        self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases)
+        self.scheme = SMACScheme(case, self.decomp, self.ppe, self.phases, self.motion)
         self.stepper = TimeStepper(case, self.scheme.motion, comm)
         ctx = RunContext(case, comm, out_dir, self.phases, self.scheme.motion, lambda: self.save_checkpoint(self.rs),
                          quiet)
@@ -220,7 +223,7 @@ class Simulation:
         summary = self._start(rs)
         error, signum = None, 0
         try:
-            view = self._view(rs, frozenset(), 0)
+            view = self._view(rs, [], 0)
             for m in self.monitors:
                 m.start(view)
             while rs.t < t_end * (1 - 1e-12):
@@ -331,7 +334,7 @@ class Simulation:
         rs.speed = speed
         step, t, dt = rs.step, rs.t, rs.dts[-1]
         if not math.isfinite(speed) or escaped:
-            view = self._view(rs, frozenset(), stats.iterations)
+            view = self._view(rs, [], stats.iterations)
             for m in self.monitors:   # e.g. a snapshot of the state that failed (collective: all ranks are here)
                 m.failed(view)
             raise BlowUpError(f"{'a fluid particle left the tank' if escaped else 'non-finite velocity'} "
@@ -367,10 +370,10 @@ class Simulation:
             "peak_memory_bytes_per_particle": (peak - base) / n_all,
             # the newest checkpoint, to continue from
             "checkpoint": checkpoint.latest(self.out_dir),
-            "config": self.case.to_dict(),
         })
         for c in self.components:   # (collective: some reduce over the ranks)
             summary.update(c.summary())
+        summary["config"] = self.case.to_dict()
         if signum:
             summary["signal"] = signal.Signals(signum).name
             # the step after which the signal was seen (the checkpoint may be a few steps later)
