@@ -122,3 +122,22 @@ def test_a_thread_count_beyond_the_cores_is_a_one_line_error(tmp_path):
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0 and "--threads 999" in r.stderr
     assert not os.path.exists(tmp_path / "x")
+
+
+def test_a_bundles_cached_type_is_the_type_numba_would_give():
+    """core.threads.bundle: a kernel-argument named tuple is typed from a cache keyed by its
+    fields' dtypes, layouts and flags, and the type is Numba's own (so the compiled kernels
+    match); another layout or dtype is another type."""
+    import numba
+    from numba.core import types as nb_types
+
+    from sph_petsc.sph.terms import Fluid, Pairs
+
+    x = np.zeros((5, 2))
+    pr = Pairs(x, np.zeros(5, np.int8), 5, np.zeros(6, np.int64), np.zeros(7, np.int32), np.zeros(7), np.zeros(7),
+               np.zeros(7), 1e-4)
+    want = nb_types.BaseTuple.from_types([numba.typeof(v) for v in pr], Pairs)
+    assert numba.typeof(pr) == want and numba.typeof(pr) is numba.typeof(pr)
+    other = pr._replace(x=np.zeros((5, 4))[:, ::2])   # a strided x: layout A
+    assert numba.typeof(other) != want and numba.typeof(other).types[0].layout == "A"
+    assert numba.typeof(Fluid(1000.0, 1e-6)) == nb_types.NamedUniTuple(nb_types.float64, 2, Fluid)

@@ -25,7 +25,10 @@ cache is keyed by file, qualified name and line, not by ``parallel=``).
 
 import types
 
+import numpy as np
 from numba import njit
+from numba.core import types as nb_types
+from numba.core.typing.typeof import typeof_impl
 
 _threads = 1
 CHUNKS_PER_THREAD = 4   # a few chunks per thread even out rows of unequal cost (walls, surface)
@@ -80,3 +83,27 @@ def kernel(**options):
 def chunk(c, n_chunks, n):
     """Rows ``[lo, hi)`` of chunk ``c`` of ``n_chunks`` over ``n`` rows."""
     return c * n // n_chunks, (c + 1) * n // n_chunks
+
+
+def bundle(cls):
+    """Register a NamedTuple class of kernel arguments (a bundle: ``sph.terms.Pairs``, ...)
+    with a cached Numba type.
+
+    Numba's dispatcher types a plain tuple or an array in C, but a named tuple goes through
+    its Python ``typeof``, which builds and interns a fresh tuple type from every field's
+    type: 50-200 us per bundle per call with Numba 0.56, a millisecond per step over the
+    bundles of one step (measured on the seed's case, 2 ranks).  Here the type is looked up
+    by a key of what decides it (each array's dtype, ndim, layout and flags, each scalar's
+    Python type) and built, as Numba would (``BaseTuple.from_types``), only once per key."""
+    cache = {}
+
+    @typeof_impl.register(cls)
+    def _typeof_bundle(val, c):
+        key = tuple((v.dtype, v.ndim, v.flags.c_contiguous, v.flags.f_contiguous, v.flags.writeable,
+                     v.flags.aligned) if isinstance(v, np.ndarray) else type(v) for v in val)
+        ty = cache.get(key)
+        if ty is None:
+            ty = cache[key] = nb_types.BaseTuple.from_types([typeof_impl(v, c) for v in val], cls)
+        return ty
+
+    return cls

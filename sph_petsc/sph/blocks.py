@@ -28,9 +28,11 @@ from numba import njit
 
 from .boundary import EXCLUDED
 from ..core.csr import sort_segment
+from ..core.threads import bundle
 from .terms import laplacian_couples
 
 
+@bundle
 class Layout(NamedTuple):
     """Which particle is which PPE row, and this rank's columns."""
     row: np.ndarray         # per local particle: global unknown number, DIRICHLET or EXCLUDED (int64)

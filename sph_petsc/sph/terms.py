@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..core.particles import FLUID
+from ..core.threads import bundle
 
 # A row term, and a pair term of scalars only, is inlined into the pass (Numba IR); a pair
 # term that reads arrays is an ordinary call, which LLVM inlines: an inlined function's
@@ -32,6 +33,7 @@ _ROW = dict(cache=True, inline="always", fastmath=True, error_model="numpy")
 _PAIR = dict(cache=True, fastmath=True, error_model="numpy")
 
 
+@bundle
 class Pairs(NamedTuple):
     """The neighbour CSR of one step with the kernel weights of each entry k = (i, j),
     what every pass over the pairs reads (:class:`sph_petsc.sph.operators.Neighbourhood`)."""
@@ -46,12 +48,14 @@ class Pairs(NamedTuple):
     vol: float              # V, the volume of every particle
 
 
+@bundle
 class Fluid(NamedTuple):
     """The fluid's constants as the passes read them."""
     rho: float              # density
     nu: float               # kinematic viscosity (0: no viscous term)
 
 
+@bundle
 class Form(NamedTuple):
     """What the projection (:mod:`sph_petsc.physics.scheme`) asks of the passes."""
     pressure_in_predictor: bool   # u* carries -dt G p_n / rho (increment form)
@@ -59,6 +63,7 @@ class Form(NamedTuple):
     moment: bool                  # the PPE source carries -V_i m_i . G p_n (consistent form)
 
 
+@bundle
 class Relaxation(NamedTuple):
     """The density relaxation of the PPE source (``physics.density_relaxation_time``)."""
     rate: float             # r = 1 / tau (0: off)
@@ -66,6 +71,7 @@ class Relaxation(NamedTuple):
     n0: float               # the full lattice's kernel sum
 
 
+@bundle
 class Guards(NamedTuple):
     """The guards on u_{n+1} and the shift (``physics``; lengths in metres)."""
     r_fluid: float          # fluid-fluid collision radius (0: off)
