@@ -154,7 +154,7 @@ def test_a_bad_motion_file_stops_a_run_from_python_before_anything_is_written(tm
     from sph_petsc.run.runner import run
 
     path = tmp_path / "rec.csv"
-    path.write_text("t,x\n0,0\n0.5,0\n")   # too short for t_end
+    path.write_text("t,x\n0,0\n0.1,0\n0.2,0\n0.3,0\n")   # too short for t_end
     case = load_case(SLOSH, ["motion.type=file", f"motion.file={path}", "motion.amplitude=0"])
     out = tmp_path / "run"
     with pytest.raises(ConfigError) as e:
