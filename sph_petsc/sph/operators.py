@@ -154,6 +154,9 @@ class Neighbourhood:
     """
 
     def __init__(self, x, kind, n, indptr, indices, kernel):
+        # the kinds as Particles holds them (int8; no copy then): one type of Pairs for every
+        # caller, so the kernels taking it have one specialisation per dimension
+        kind = np.asarray(kind, dtype=np.int8)
         self.x, self.kind, self.n = x, kind, n
         self.indptr, self.indices, self.kernel = indptr, indices, kernel
         k = kernel
