@@ -7,8 +7,13 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 source "$ROOT/tools/ensure_env.sh"
 cd "$ROOT"
 # each test fails after 10 minutes (pytest-timeout, pyproject.toml), each pass after 25
-echo "== serial =="
-timeout --kill-after=30 1500 "$PYTHON" -m pytest -q -p no:cacheprovider --durations=10 "$@" tests
+# The serial pass and the AVX-512-off pass run on one pytest-xdist worker per core (at most
+# 4): a file's tests stay on one worker (--dist loadfile), so a module's fixtures run once;
+# each worker is a one-rank MPI process, and Numba's cache is shared between them.
+WORKERS="${SPH_PETSC_TEST_WORKERS:-$(nproc)}"; [ "$WORKERS" -gt 4 ] && WORKERS=4
+XDIST=(-n "$WORKERS" --dist loadfile)
+echo "== serial ($WORKERS workers) =="
+timeout --kill-after=30 1500 "$PYTHON" -m pytest -q -p no:cacheprovider "${XDIST[@]}" --durations=10 "$@" tests
 # NumPy dispatches some ufuncs (sin, exp, ...) to AVX-512 code where the CPU has it; that
 # code rounds differently from the scalar path in the last bit.  Where the CPU has AVX-512,
 # the in-process tests run once more with that dispatch off, as on a machine without it
@@ -17,8 +22,8 @@ AVX512_OFF="AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL"
 if "$PYTHON" -c 'import sys; from numpy.core._multiarray_umath import __cpu_features__ as f; sys.exit(not f.get("AVX512F"))'; then
   echo "== serial, NumPy's AVX-512 dispatch off (in-process tests and a command-line run) =="
   NPY_DISABLE_CPU_FEATURES="$AVX512_OFF" SPH_PETSC_EXPECT_NO_AVX512=1 timeout --kill-after=30 600 "$PYTHON" -m pytest \
-    -q -p no:cacheprovider -m "(not slow and not serial_only and not bench) or avx512_off" "$@" tests
+    -q -p no:cacheprovider "${XDIST[@]}" -m "(not slow and not serial_only and not bench) or avx512_off" "$@" tests
 fi
 echo "== mpirun -n 2 =="
 # python -m mpi4py aborts every rank on an uncaught exception instead of hanging
-timeout --kill-after=30 1500 mpirun -n 2 --bind-to none --quiet "$PYTHON" -m mpi4py -m pytest -q -p no:cacheprovider "$@" tests
+timeout --kill-after=30 1500 mpirun -n 2 --bind-to none --quiet "$PYTHON" -m mpi4py -m pytest -q -p no:cacheprovider --durations=10 "$@" tests

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Install what sph_petsc needs on Debian 12, once; later calls only check and return.
 #   - Debian packages: the PETSc/hypre stack (python3-petsc4py), Open MPI, mpi4py, Numba,
-#     parallel h5py, PyYAML, matplotlib, SciPy, pytest (with pytest-timeout), Hypothesis, venv;
+#     parallel h5py, PyYAML, matplotlib, SciPy, pytest (with pytest-timeout and pytest-xdist), Hypothesis, venv;
 #   - a venv in .venv on /usr/bin/python3 with --system-site-packages (Debian's NumPy,
 #     which petsc4py and h5py are built against), petsc4py made visible through a .pth;
 #   - trimesh (TRIMESH below, pure Python) into the venv with --no-deps, keeping Debian's NumPy;
@@ -11,7 +11,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
 TRIMESH=5.2.0   # the STL reader of sph_petsc.solids.mesh; pyproject.toml's dependency
-PKGS="python3-petsc4py python3-mpi4py python3-numba python3-h5py-mpi python3-yaml python3-matplotlib python3-scipy python3-pytest python3-pytest-timeout python3-hypothesis python3-venv openmpi-bin"
+PKGS="python3-petsc4py python3-mpi4py python3-numba python3-h5py-mpi python3-yaml python3-matplotlib python3-scipy python3-pytest python3-pytest-timeout python3-pytest-xdist python3-hypothesis python3-venv openmpi-bin"
 
 missing=""
 for p in $PKGS; do
