@@ -10,7 +10,8 @@ cd "$ROOT"
 # The serial pass and the AVX-512-off pass run on one pytest-xdist worker per core (at most
 # 4): a file's tests stay on one worker (--dist loadfile), so a module's fixtures run once;
 # each worker is a one-rank MPI process, and Numba's cache is shared between them.
-WORKERS="${SPH_PETSC_TEST_WORKERS:-$(nproc)}"; [ "$WORKERS" -gt 4 ] && WORKERS=4
+# (the cores this process may run on; nproc would read OMP_NUM_THREADS=1 from ensure_env.sh)
+WORKERS="${SPH_PETSC_TEST_WORKERS:-$("$PYTHON" -c "import os; print(min(4, len(os.sched_getaffinity(0))))")}"
 XDIST=(-n "$WORKERS" --dist loadfile)
 echo "== serial ($WORKERS workers) =="
 timeout --kill-after=30 1500 "$PYTHON" -m pytest -q -p no:cacheprovider "${XDIST[@]}" --durations=10 "$@" tests
