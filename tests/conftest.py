@@ -48,13 +48,30 @@ def shared_tmp(tmp_path, comm):
     return comm.bcast(str(tmp_path), root=0)
 
 
+def _own_processes(item):
+    return "serial_only" in item.keywords or "bench" in item.keywords
+
+
 def pytest_collection_modifyitems(config, items):
     """``serial_only`` (starts its own mpirun) and ``bench`` (a benchmark's smoke run, in
-    its own processes) run once, in the serial pass."""
+    its own processes) run once, in the serial pass.
+
+    ``SPH_PETSC_TEST_SHARE=in_process`` keeps only the others and ``own_processes`` only
+    these (run_tests.sh runs the first on a worker per core, the second on one worker: a
+    two-rank job beside another worker would have three busy processes on two cores, and
+    Open MPI's ranks spin while they wait)."""
+    share = os.environ.get("SPH_PETSC_TEST_SHARE")
+    if share in ("in_process", "own_processes"):
+        keep = [it for it in items if _own_processes(it) == (share == "own_processes")]
+        kept = {id(it) for it in keep}
+        config.hook.pytest_deselected(items=[it for it in items if id(it) not in kept])
+        items[:] = keep
+    elif share:
+        raise pytest.UsageError(f"SPH_PETSC_TEST_SHARE={share!r}: expected in_process or own_processes")
     if MPI.COMM_WORLD.Get_size() > 1:
         skip = pytest.mark.skip(reason="runs its own processes; runs once, in the serial pass")
         for item in items:
-            if "serial_only" in item.keywords or "bench" in item.keywords:
+            if _own_processes(item):
                 item.add_marker(skip)
 
 
