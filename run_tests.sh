@@ -10,8 +10,9 @@ cd "$ROOT"
 # The serial pass in two shares (tests/conftest.py, SPH_PETSC_TEST_SHARE): the in-process
 # tests on one pytest-xdist worker per core (at most 4; a file's tests stay on one worker,
 # --dist loadfile, so a module's fixtures run once; Numba's cache is shared), then the tests
-# that start their own multi-rank jobs one at a time (beside another worker their ranks would
-# share a core, and Open MPI's ranks spin while they wait).  pytest's exit code 5 (no test
+# that start their own jobs, also on a worker per core, each job holding as many cores as it
+# has ranks (sph_petsc.run.runner.cores: beside another job a rank would share a core, and Open
+# MPI's ranks spin while they wait).  pytest's exit code 5 (no test
 # selected, as -k may leave a share) is not a failure.
 # (the cores this process may run on; nproc would read OMP_NUM_THREADS=1 from ensure_env.sh)
 WORKERS="${SPH_PETSC_TEST_WORKERS:-$("$PYTHON" -c "import os; print(min(4, len(os.sched_getaffinity(0))))")}"
@@ -20,9 +21,10 @@ share() { local rc=0; "$@" || rc=$?; [ "$rc" -eq 0 ] || [ "$rc" -eq 5 ] || exit 
 echo "== serial: in-process tests ($WORKERS workers) =="
 SPH_PETSC_TEST_SHARE=in_process share timeout --kill-after=30 1500 "$PYTHON" -m pytest -q -p no:cacheprovider \
   "${XDIST[@]}" --durations=10 "$@" tests
-echo "== serial: tests that start their own jobs =="
-SPH_PETSC_TEST_SHARE=own_processes share timeout --kill-after=30 1500 "$PYTHON" -m pytest -q -p no:cacheprovider \
-  --durations=10 "$@" tests
+echo "== serial: tests that start their own jobs ($WORKERS workers, a job holding its cores) =="
+SLOTS="$(mktemp -d)"; trap 'rm -rf "$SLOTS"' EXIT
+SPH_PETSC_TEST_SHARE=own_processes SPH_PETSC_CORE_SLOTS="$SLOTS" SPH_PETSC_CORE_COUNT="$WORKERS" share \
+  timeout --kill-after=30 1500 "$PYTHON" -m pytest -q -p no:cacheprovider "${XDIST[@]}" --durations=10 "$@" tests
 # NumPy dispatches some ufuncs (sin, exp, ...) to AVX-512 code where the CPU has it; that
 # code rounds differently from the scalar path in the last bit.  Where the CPU has AVX-512,
 # the in-process tests run once more with that dispatch off, as on a machine without it

@@ -43,9 +43,10 @@ def parser(doc, out=RESULTS):
 def run_worker(module, ranks, *args):
     """``python -m MODULE ARGS`` as an mpirun job of ``ranks`` ranks (a bench's worker, which
     starts its ranks with :func:`sph_petsc.run.runner.start`); raises on a failure."""
-    from sph_petsc.run.runner import mpi_env, mpirun
+    from sph_petsc.run.runner import cores, mpi_env, mpirun
 
-    subprocess.run(mpirun(ranks, "-m", module, *args), env=mpi_env(), cwd=ROOT, check=True)
+    with cores(ranks):
+        subprocess.run(mpirun(ranks, "-m", module, *args), env=mpi_env(), cwd=ROOT, check=True)
 
 
 def write_results(out_dir, name, table, raw):

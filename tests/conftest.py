@@ -91,20 +91,21 @@ def run_cli(args, ranks=1, timeout=600):
 def run_cli_together(arg_lists, timeout=900):
     """Run several one-rank `python -m sph_petsc` commands at once (one per core); return
     their CompletedProcesses in order."""
-    from sph_petsc.run.runner import kill_group
+    from sph_petsc.run.runner import cores, kill_group
 
     procs = []
-    for args in arg_lists:
-        cmd, env = cli_command(args, 1)
-        procs.append((cmd, subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                            text=True, start_new_session=True)))
-    done = []
-    try:
-        for cmd, p in procs:
-            out, err = p.communicate(timeout=timeout)
-            done.append(subprocess.CompletedProcess(cmd, p.returncode, out, err))
-    finally:   # past the timeout (or any error): no job is left running
-        for _, p in procs:
-            if p.poll() is None:
-                kill_group(p)
+    with cores(len(arg_lists)):
+        for args in arg_lists:
+            cmd, env = cli_command(args, 1)
+            procs.append((cmd, subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                                                stderr=subprocess.PIPE, text=True, start_new_session=True)))
+        done = []
+        try:
+            for cmd, p in procs:
+                out, err = p.communicate(timeout=timeout)
+                done.append(subprocess.CompletedProcess(cmd, p.returncode, out, err))
+        finally:   # past the timeout (or any error): no job is left running
+            for _, p in procs:
+                if p.poll() is None:
+                    kill_group(p)
     return done

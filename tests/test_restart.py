@@ -13,7 +13,7 @@ from mpi4py import MPI
 
 from conftest import CASES, ROOT, cli_command, run_cli
 from sph_petsc.io import checkpoint
-from sph_petsc.run.runner import kill_group
+from sph_petsc.run.runner import cores, kill_group
 from sph_petsc.config.case import ConfigError, load_case
 from sph_petsc.physics.solver_defaults import reuse_steps
 from sph_petsc.run.simulation import Simulation
@@ -209,7 +209,7 @@ def test_a_signal_stops_every_rank_with_a_checkpoint(tmp_path, sig, to, code):
     out = tmp_path / "run"
     sets = [a for kv in ["particles.spacing=0.01", "time.t_end=0.4", "output.checkpoint_interval=0",
                          "output.progress_interval=0.05"] for a in ("--set", kv)]
-    with open(tmp_path / "log", "w") as log:
+    with open(tmp_path / "log", "w") as log, cores(2):
         p = _mpirun([DAM, "--out", str(out)] + sets, log)
         deadline = time.time() + 120
         while time.time() < deadline and "step" not in (tmp_path / "log").read_text():
@@ -284,7 +284,7 @@ def test_a_rank_killed_outright_ends_the_job_and_resumes_bit_for_bit(tmp_path, l
     sets = [a for kv in ["particles.spacing=0.01", "time.t_end=0.3", "output.checkpoint_interval=0.05",
                          "output.progress_interval=0.05"] for a in ("--set", kv)]
     args = [DAM, "--out", str(out)] + sets
-    with open(tmp_path / "log", "w") as log:
+    with open(tmp_path / "log", "w") as log, cores(2):
         if launcher == "mpirun":
             p = _mpirun(args, log)
         else:

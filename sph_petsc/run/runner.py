@@ -100,20 +100,81 @@ def mpirun(ranks, *args):
     return ["mpirun", "-n", str(ranks), "--bind-to", "none", "--quiet", sys.executable, *args]
 
 
+class cores:
+    """``with cores(n):`` hold ``n`` of the machine's cores for a job while several callers
+    share them; a no-op unless ``SPH_PETSC_CORE_SLOTS`` names a directory (run_tests.sh sets
+    it for the tests that start their own jobs, run on a worker per core).
+
+    Each core is a lock file (``flock``) in that directory, ``SPH_PETSC_CORE_COUNT`` of them.
+    A job of ``n`` > 1 cores takes slots 0 .. n-1 in that order, waiting for each; a job of
+    one core takes any free slot, else waits for the last.  So no core runs two jobs' ranks
+    at once (Open MPI's ranks spin while they wait: a two-rank job beside another job on two
+    cores runs several times slower), and no two jobs wait on each other: a multi-core job
+    waits holding lower slots only, a one-core job never waits holding one."""
+
+    def __init__(self, n):
+        self.n, self.fds = n, []
+
+    def __enter__(self):
+        import fcntl
+
+        d = os.environ.get("SPH_PETSC_CORE_SLOTS")
+        if not d:
+            return self
+        total = max(1, int(os.environ.get("SPH_PETSC_CORE_COUNT", "1")))
+        slots = [os.path.join(d, f"core{k}") for k in range(total)]
+        if min(self.n, total) == 1:
+            for path in reversed(slots):
+                fd = os.open(path, os.O_CREAT | os.O_RDWR)
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    self.fds.append(fd)
+                    return self
+                except BlockingIOError:
+                    os.close(fd)
+            order = slots[-1:]
+        else:
+            order = slots[:min(self.n, total)]
+        for path in order:
+            fd = os.open(path, os.O_CREAT | os.O_RDWR)
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            self.fds.append(fd)
+        return self
+
+    def __exit__(self, *exc):
+        for fd in self.fds:
+            os.close(fd)    # closing the descriptor releases its lock
+        self.fds = []
+        return False
+
+
+def job_cores(args, ranks):
+    """The cores a job of ``ranks`` ranks with these CLI arguments keeps busy (``--threads``)."""
+    args = list(args)
+    threads = 1
+    for k, a in enumerate(args):
+        if a == "--threads" and k + 1 < len(args):
+            threads = int(args[k + 1])
+        elif a.startswith("--threads="):
+            threads = int(a.split("=", 1)[1])
+    return ranks * threads
+
+
 def run_cli(args, ranks=1, timeout=None):
     """``python -m sph_petsc ARGS`` as an ``mpirun`` job of ``ranks`` ranks; the
     CompletedProcess (stdout and stderr as text).  Past ``timeout`` seconds the whole job
     (mpirun and its ranks: its own process group) is killed and TimeoutExpired raised, so
-    that no rank is left running."""
+    that no rank is left running.  The job holds its :class:`cores`."""
     cmd = mpirun(ranks, "-m", "sph_petsc", *args)
-    proc = subprocess.Popen(cmd, cwd=ROOT, env=mpi_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    try:
-        out, err = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        kill_group(proc)
-        out, err = proc.communicate()
-        raise subprocess.TimeoutExpired(cmd, timeout, out, err) from None
+    with cores(job_cores(args, ranks)):
+        proc = subprocess.Popen(cmd, cwd=ROOT, env=mpi_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, start_new_session=True)
+        try:
+            out, err = proc.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            kill_group(proc)
+            out, err = proc.communicate()
+            raise subprocess.TimeoutExpired(cmd, timeout, out, err) from None
     return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
 
 
