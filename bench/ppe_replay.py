@@ -77,6 +77,23 @@ CONFIGS_REUSE = {
     "HMIS + ext+i + P_max 4, strong 0.5, agg_nl 1, reused <= 10 steps": dict(HMIS_AGG, _reuse=10),
 }
 
+# Issue 35 item 4: cheaper cycles for the sloshing's violent phase (symmetric smoothers only:
+# the preconditioner of CG), and the reuse against rebuilding, on the shipped 2D setting
+CONFIGS_VIOLENT = {
+    "PMIS + ext+i + P_max 4 (shipped), reused <= 20 steps (the 2D default)": dict(PMIS, _reuse=20),
+    "the same, reused <= 10 steps": dict(PMIS, _reuse=10),
+    "the same, reused <= 40 steps": dict(PMIS, _reuse=40),
+    "the same, rebuilt every step": dict(PMIS, _reuse=0),
+    "Jacobi smoother, reused <= 20": dict(PMIS, _reuse=20, **{H + "relax_type_all": "Jacobi",
+                                                              H + "relax_type_coarse": "Gaussian-elimination"}),
+    "l1-scaled Jacobi smoother, reused <= 20": dict(PMIS, _reuse=20, **{H + "relax_type_all": "l1scaled-Jacobi",
+                                                                        H + "relax_type_coarse": "Gaussian-elimination"}),
+    "Chebyshev smoother, reused <= 20": dict(PMIS, _reuse=20, **{H + "relax_type_all": "Chebyshev",
+                                                                 H + "relax_type_coarse": "Gaussian-elimination"}),
+    "strong threshold 0.5, reused <= 20": dict(PMIS, _reuse=20, **{H + "strong_threshold": 0.5}),
+    "interpolation truncated at 0.2 (trunc_factor), reused <= 20": dict(PMIS, _reuse=20, **{H + "truncfactor": 0.2}),
+}
+
 
 def merged_rows(diag, offdiag, first):
     """One CSR with global columns from MPIAIJ's two blocks, the diagonal first in each row
@@ -188,7 +205,7 @@ def worker(args):
     from mpi4py import MPI
 
     out = {}
-    configs = {"2d": CONFIGS, "3d": CONFIGS_3D, "reuse": CONFIGS_REUSE}[args.configs]
+    configs = {"2d": CONFIGS, "3d": CONFIGS_3D, "reuse": CONFIGS_REUSE, "violent": CONFIGS_VIOLENT}[args.configs]
     for t0 in args.at:
         record(args.tmp, t0, args.systems, args.case, args.dt, args.record_set)
         out[f"{t0:g}"] = replay(args.tmp, t0, args.systems, args.repeat, configs, args.reuse)
@@ -206,7 +223,7 @@ def main():
     ap.add_argument("--case", default="slosh", help="a case of cases/, by name")
     ap.add_argument("--dt", type=float, help="fixed step of the recording run (for cases with dt: auto)")
     ap.add_argument("--reuse", type=int, default=10, help="preconditioner reuse of the replay (steps)")
-    ap.add_argument("--configs", choices=["2d", "3d", "reuse"], default="2d")
+    ap.add_argument("--configs", choices=["2d", "3d", "reuse", "violent"], default="2d")
     ap.add_argument("--record-set", action="append", default=[], help="a --set of the recording run")
     ap.add_argument("--name", default="ppe_replay", help="result file name in --out")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
