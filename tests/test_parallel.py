@@ -216,3 +216,21 @@ def test_slabs_thinner_than_the_support_agree_with_one_rank(tmp_path):
     assert np.array_equal(a["gid"], b["gid"])
     assert np.abs(a["position"] - b["position"]).max() <= 1e-6 * 0.02
     assert np.abs(a["velocity"]).max() > 1e-3   # the wave moves
+
+
+def test_a_runs_slabs_rebalance_within_the_tolerance(comm, shared_tmp):
+    """A run's slabs use IMBALANCE_TOL (3 %): in a 2D dam break at 1.5 cm, whose water moves
+    across the slabs, the ranks' weighted work (particle_work) ends within it of the mean,
+    and on two ranks the slabs have followed the water (rebalances after the first)."""
+    from sph_petsc.config.case import load_case
+    from sph_petsc.run.simulation import IMBALANCE_TOL, Simulation, particle_work
+
+    case = load_case(os.path.join(CASES, "dam_break_2d.yaml"), ["particles.spacing=0.015", "time.t_end=0.4",
+                                                                 "output.snapshots=false"])
+    sim = Simulation(case, comm, shared_tmp, quiet=True)
+    assert sim.decomp.imbalance_tol == IMBALANCE_TOL == 0.03
+    sim.run()
+    imb = sim.decomp.imbalance(particle_work(sim.parts).sum())
+    assert imb <= IMBALANCE_TOL + 0.01   # the last step's motion after the last check
+    if comm.Get_size() > 1:
+        assert sim.decomp.n_rebalance >= 2

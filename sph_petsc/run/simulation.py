@@ -76,6 +76,13 @@ def initial_particles(case, x_lo, x_hi):
 
 
 WALL_WORK = 0.25
+# The slabs rebalance when the ranks' weighted work (particle_work) differs from their mean
+# by more than this.  A rebalance is one Alltoallv of the particles that change rank and a new
+# PPE row layout (a preconditioner set-up), a few steps' worth of halo traffic; a rank with 5 %
+# more work than the other costs the other rank 5 % of every step in waiting.  So the bound is
+# small: 3 %, the model's own accuracy (a fit of busy time = a fluid + b wall to two ranks'
+# phase times gives b/a = 0.21 against WALL_WORK = 0.25, docs/performance.md#slab-balance).
+IMBALANCE_TOL = 0.03
 
 
 def particle_work(parts):
@@ -131,7 +138,7 @@ class Simulation:
         x_lo, x_hi = -n_layers * dx, case.tank.size[0] + n_layers * dx
         # skin of one spacing: a particle at 1 m/s crosses it in 10 steps of 1 ms (decomposition)
         self.decomp = SlabDecomposition(comm, case.dim, SUPPORT * case.particles.h, x_lo, x_hi, skin=dx,
-                                        weight=particle_work)
+                                        weight=particle_work, imbalance_tol=IMBALANCE_TOL)
         self.phases = Phases(comm)
         if self.resume is None:
             a, b = self.decomp.slab
