@@ -12,6 +12,19 @@ import sys
 __version__ = "0.3.1"
 
 
+def kernel_source_hash():
+    """16 hex digits of a SHA-1 over every module that holds or feeds a kernel (sph/, core/)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    h = hashlib.sha1()
+    for sub in ("sph", "core"):
+        d = os.path.join(here, sub)
+        for name in sorted(os.listdir(d)):
+            if name.endswith(".py"):
+                with open(os.path.join(d, name), "rb") as fh:
+                    h.update(name.encode() + fh.read())
+    return h.hexdigest()[:16]
+
+
 def _numba_cache_dir():
     """Numba's on-disk cache in a directory named by a hash of the compiled sources.
 
@@ -25,14 +38,7 @@ def _numba_cache_dir():
     if "NUMBA_CACHE_DIR" in os.environ and os.environ["NUMBA_CACHE_DIR"] != ours:
         return
     here = os.path.dirname(os.path.abspath(__file__))
-    h = hashlib.sha1()
-    for sub in ("sph", "core"):
-        d = os.path.join(here, sub)
-        for name in sorted(os.listdir(d)):
-            if name.endswith(".py"):
-                with open(os.path.join(d, name), "rb") as fh:
-                    h.update(name.encode() + fh.read())
-    path = os.path.join(here, "__pycache__", "numba-" + h.hexdigest()[:16])
+    path = os.path.join(here, "__pycache__", "numba-" + kernel_source_hash())
     os.environ["NUMBA_CACHE_DIR"] = os.environ["SPH_PETSC_NUMBA_CACHE_DIR"] = path
     config = sys.modules.get("numba.core.config")
     if config is not None:   # numba imported first: it has read the environment already

@@ -57,9 +57,9 @@ def pytest_collection_modifyitems(config, items):
     its own processes) run once, in the serial pass.
 
     ``SPH_PETSC_TEST_SHARE=in_process`` keeps only the others and ``own_processes`` only
-    these (run_tests.sh runs the first on a worker per core, the second on one worker: a
-    two-rank job beside another worker would have three busy processes on two cores, and
-    Open MPI's ranks spin while they wait)."""
+    these (run_tests.sh runs each on a worker per core; in the second each job holds as many
+    cores as it has ranks, sph_petsc.run.runner.cores: a two-rank job beside another job
+    would have three busy processes on two cores, and Open MPI's ranks spin while they wait)."""
     share = os.environ.get("SPH_PETSC_TEST_SHARE")
     if share in ("in_process", "own_processes"):
         keep = [it for it in items if _own_processes(it) == (share == "own_processes")]

@@ -229,8 +229,32 @@ def test_a_runs_slabs_rebalance_within_the_tolerance(comm, shared_tmp):
                                                                  "output.snapshots=false"])
     sim = Simulation(case, comm, shared_tmp, quiet=True)
     assert sim.decomp.imbalance_tol == IMBALANCE_TOL == 0.03
-    sim.run()
+    steps = sim.run()["steps"]
     imb = sim.decomp.imbalance(particle_work(sim.parts).sum())
     assert imb <= IMBALANCE_TOL + 0.01   # the last step's motion after the last check
     if comm.Get_size() > 1:
-        assert sim.decomp.n_rebalance >= 2
+        assert 2 <= sim.decomp.n_rebalance <= steps // 5, (sim.decomp.n_rebalance, steps)   # not every step
+
+
+def test_a_split_that_cannot_get_within_the_tolerance_is_not_redone(comm):
+    """Three columns of equal work cannot be split evenly over two ranks (the best split is
+    2 : 1, 33 % over the mean): after the first split the slabs stay, however often the
+    rebalance is asked, and moves_next says so; a move that helps is still made."""
+    parts, x = random_particles(comm, 300, seed=3)
+    col = np.array([0.1, 0.5, 0.9])[parts.pid % 3]
+    parts.x[:, 0] = col
+    dec = SlabDecomposition(comm, 2, SUPPORT, 0.0, 1.0, imbalance_tol=0.03)
+    parts = dec.maybe_rebalance(parts, 0.01, force=True)
+    first = dec.n_rebalance
+    for _ in range(5):
+        parts = dec.maybe_rebalance(parts, 0.01)
+        assert not dec.moves_next(parts)
+    assert dec.n_rebalance == first
+    assert np.array_equal(gather_ids(comm, parts), np.arange(300))
+    if comm.Get_size() == 2:
+        assert dec.imbalance(parts.n_owned) == pytest.approx(1 / 3, abs=0.01)
+        # now the columns spread out: a better split exists, and it is made
+        parts.x[:, 0] = np.linspace(0.05, 0.95, 300)[parts.pid]
+        assert dec.moves_next(parts)
+        parts = dec.maybe_rebalance(parts, 0.01)
+        assert dec.n_rebalance == first + 1 and dec.imbalance(parts.n_owned) < 0.03

@@ -28,14 +28,28 @@ def test_a_python_stand_in_returns_what_the_kernel_returns():
 
 
 @pytest.mark.serial_only
-def test_the_set_up_compiled_the_kernels_of_a_run():
-    """tools/ensure_env.sh pre-compiled this cache (its stamp), and a run of the groups'
-    case finds every grouped kernel there (``--check-only`` fails naming any kernel that
-    compiled).  That the groups' stand-in runs meet a real run's argument types shows on a
-    fresh cache only (CI's: the set-up runs before any test); on a developer's cache earlier
-    runs may have filled it too."""
+def test_the_set_up_compiled_and_checked_the_kernels_of_a_run():
+    """tools/ensure_env.sh pre-compiled this cache and checked it (its stamp, written for this
+    kernel source: ``checked``): right after the groups' stand-in runs, on the cache they had
+    just filled, a run of the case compiled none of the grouped kernels, so the stand-ins met
+    a real run's argument types.  (The stamp records that check because only the set-up sees
+    the fresh cache: by the time this test runs, other tests have filled it too.)  And a run
+    now still finds every grouped kernel there (``--check-only``)."""
     stamp = os.path.join(os.environ["NUMBA_CACHE_DIR"], precompile.STAMP)
-    assert os.path.exists(stamp), f"no {stamp}: tools/ensure_env.sh did not pre-compile this cache"
+    assert precompile.stamped(stamp) == "checked", (stamp, open(stamp).read() if os.path.exists(stamp) else None)
     proc = subprocess.run([sys.executable, "-m", "sph_petsc.tools.precompile", "--check-only"], capture_output=True,
                           text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
+
+
+def test_a_stamp_of_other_kernel_sources_is_not_this_caches(tmp_path):
+    import json
+
+    path = tmp_path / "stamp"
+    assert precompile.stamped(str(path)) is None
+    path.write_text(json.dumps({"sources": "0" * 16, "outcome": "checked"}))
+    assert precompile.stamped(str(path)) is None
+    from sph_petsc import kernel_source_hash
+
+    path.write_text(json.dumps({"sources": kernel_source_hash(), "outcome": "failed"}))
+    assert precompile.stamped(str(path)) == "failed"

@@ -51,8 +51,8 @@ export OMPI_MCA_btl="${OMPI_MCA_btl:-self,vader,tcp}" OMPI_MCA_btl_tcp_if_includ
 export OMPI_MCA_oob_tcp_if_include="${OMPI_MCA_oob_tcp_if_include:-lo}"
 export OMPI_MCA_rmaps_base_oversubscribe="${OMPI_MCA_rmaps_base_oversubscribe:-1}"
 export PYTHON="$VENV/bin/python"
-# The Numba kernels compiled once into the package's cache, split over the cores, unless this
-# source's cache has been filled before (sph_petsc.tools.precompile); a failure here only
-# warns: the run then compiles what it needs itself.
-"$PYTHON" -m sph_petsc.tools.precompile --if-needed \
+# The Numba kernels compiled once into the package's cache, split over the cores, and checked,
+# unless this source's cache has been filled (or failed to) before (sph_petsc.tools.precompile,
+# its stamp); a failure or a time-out here only warns: the run then compiles what it needs itself.
+timeout --kill-after=10 900 "$PYTHON" -m sph_petsc.tools.precompile --if-needed --check \
   || echo "sph_petsc: warning: the kernels' pre-compilation failed; the first run compiles them" >&2

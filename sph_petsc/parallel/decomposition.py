@@ -45,6 +45,7 @@ class SlabDecomposition:
         # work per owned particle (an array from Particles), which the slabs balance; None = 1 each
         self.weight = weight
         self.n_rebalance = 0
+        self._resolution = None   # the bin width of the last maybe_rebalance (moves_next's)
         edges = np.linspace(x_lo, x_hi, self.size + 1)
         edges[0], edges[-1] = -np.inf, np.inf
         self._set_bounds(edges)
@@ -153,7 +154,9 @@ class SlabDecomposition:
         lo, hi = self.slab
         if self.comm.allreduce(bool(np.any((x0 < lo - self.skin) | (x0 >= hi + self.skin))), op=MPI.LOR):
             return True
-        return self.imbalance(self._weights(parts).sum()) > self.imbalance_tol
+        if self._resolution is None:   # no maybe_rebalance yet: the tolerance alone
+            return self.imbalance(self._weights(parts).sum()) > self.imbalance_tol
+        return self._new_bounds(parts, self._resolution) is not None
 
     # -- halo ------------------------------------------------------------------------
     def exchange_halo(self, parts: Particles) -> None:
@@ -218,27 +221,50 @@ class SlabDecomposition:
         mean = counts.mean()
         return 0.0 if mean == 0 else counts.max() / mean - 1.0
 
-    def maybe_rebalance(self, parts: Particles, resolution, force=False) -> Particles:
-        """Move slab bounds to equal work (weighted particle counts, ``weight``) when the
-        imbalance passes the limit."""
-        if self.size == 1:
-            return parts
+    def _new_bounds(self, parts, resolution, force=False):
+        """The slab bounds of equal work (weighted particle counts, ``weight``) when a
+        rebalance is due (collective), else None.
+
+        Due when the ranks' work differs from the mean by more than ``imbalance_tol`` and the
+        new bounds would bring that down by at least half the tolerance.  A cut falls on a bin
+        edge of the ``resolution`` (a column of particles is indivisible), so on a coarse case
+        the best split may stay above the tolerance: without the second test such a case would
+        move every particle and renumber the PPE's rows (a new preconditioner) at every step."""
         w = self._weights(parts)
-        if not force and self.imbalance(w.sum()) <= self.imbalance_tol:
-            return parts
-        parts.drop_ghosts()
-        x0 = parts.x[:, 0]
+        now = self.imbalance(w.sum())
+        if not force and now <= self.imbalance_tol:
+            return None
+        n = parts.n_owned
+        x0 = parts.x[:n, 0]
         lo = self.comm.allreduce(x0.min() if len(x0) else np.inf, op=MPI.MIN)
         hi = self.comm.allreduce(x0.max() if len(x0) else -np.inf, op=MPI.MAX)
         nbins = int(min(max(4 * self.size, np.ceil((hi - lo) / resolution) + 1), 1 << 20))
         edges = np.linspace(lo, hi + resolution * 1e-6, nbins + 1)
-        hist = np.histogram(x0, bins=edges, weights=w)[0]
+        hist = np.histogram(x0, bins=edges, weights=w[:n])[0]
         self.comm.Allreduce(MPI.IN_PLACE, hist, op=MPI.SUM)
         cum = np.cumsum(hist)
         targets = cum[-1] * np.arange(1, self.size) / self.size
         cut = np.searchsorted(cum, targets, side="left")
+        if not force:
+            ends = np.concatenate((cum[np.minimum(cut, nbins - 1)], cum[-1:]))
+            work = np.diff(np.concatenate(([0.0], np.maximum.accumulate(ends))))
+            mean = work.mean()
+            if mean > 0 and work.max() / mean - 1.0 > now - 0.5 * self.imbalance_tol:
+                return None
         bounds = np.concatenate(([-np.inf], edges[cut + 1], [np.inf]))
-        bounds = np.maximum.accumulate(bounds)
+        return np.maximum.accumulate(bounds)
+
+    def maybe_rebalance(self, parts: Particles, resolution, force=False) -> Particles:
+        """Move slab bounds to equal work (weighted particle counts, ``weight``) when the
+        imbalance passes the limit and a new split lowers it (:meth:`_new_bounds`)."""
+        if self.size == 1:
+            return parts
+        self._resolution = resolution
+        bounds = self._new_bounds(parts, resolution, force)
+        if bounds is None:
+            return parts
+        parts.drop_ghosts()
+        x0 = parts.x[:, 0]
         # global move of everything to the new owners
         dest = np.searchsorted(bounds, x0, side="right") - 1
         order = np.argsort(dest, kind="stable")

@@ -135,10 +135,14 @@ class cores:
             order = slots[-1:]
         else:
             order = slots[:min(self.n, total)]
-        for path in order:
-            fd = os.open(path, os.O_CREAT | os.O_RDWR)
-            fcntl.flock(fd, fcntl.LOCK_EX)
-            self.fds.append(fd)
+        try:
+            for path in order:
+                fd = os.open(path, os.O_CREAT | os.O_RDWR)
+                self.fds.append(fd)
+                fcntl.flock(fd, fcntl.LOCK_EX)
+        except BaseException:   # interrupted while waiting: release what was taken
+            self.__exit__()
+            raise
         return self
 
     def __exit__(self, *exc):

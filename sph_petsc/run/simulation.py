@@ -81,7 +81,8 @@ WALL_WORK = 0.25
 # PPE row layout (a preconditioner set-up), a few steps' worth of halo traffic; a rank with 5 %
 # more work than the other costs the other rank 5 % of every step in waiting.  So the bound is
 # small: 3 %, the model's own accuracy (a fit of busy time = a fluid + b wall to two ranks'
-# phase times gives b/a = 0.21 against WALL_WORK = 0.25, docs/performance.md#slab-balance).
+# phase times gives b/a = 0.21 against WALL_WORK = 0.25: docs/performance.md, "Slab balance").
+# A split that cannot get within it is not redone (SlabDecomposition._new_bounds).
 IMBALANCE_TOL = 0.03
 
 

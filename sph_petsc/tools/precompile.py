@@ -8,17 +8,20 @@ process of the first run compiles the same kernels before its first step: each o
 ranks of ``run_mpi.sh -n 2 cases/slosh.yaml`` spends the same 50 s or so compiling.  This
 tool compiles each of the kernels a run needs once, by one of ``N`` processes at once
 (``N`` the cores, at most :data:`GROUPS`'s length), so that the first run only loads them.
-``tools/ensure_env.sh`` runs it with ``--if-needed``: once per kernel-source hash (the stamp
-file :data:`STAMP` in the cache's directory), so the README's commands pay it at set-up, once.
+``tools/ensure_env.sh`` runs it as ``--if-needed --check``: once per kernel-source hash (the
+stamp file :data:`STAMP` in the cache's directory records the hash and the check's outcome, or
+that the compilation failed, in which case set-up goes on and runs compile for themselves), so
+the README's commands pay it at set-up, once.
 
 How a kernel is compiled without writing its argument types down: a group's process runs a
 small case (the seed's tank at 5 cm, two steps) through the command line's own entry point,
 with the kernels of the *other* groups replaced by their Python functions (``py_func``, which
 take and return the same NumPy arrays and Python scalars, so every compiled kernel meets the
 argument types of a real run and Numba caches the same specialisations).  Each kernel is thus
-compiled by the one process whose group holds it; the small functions a replaced kernel calls
-compile on their own in the others (fractions of a second each).  The groups are balanced by
-the kernels' measured compile times (docs/performance.md#compile-time).
+compiled by the one process whose group holds it; the functions a replaced kernel calls compile
+on their own in the others (most in fractions of a second; ``blocks.allocate``, which the Python
+``ppe_system`` calls, 4 s in both).  The groups are balanced by
+the kernels' measured compile times (docs/performance.md, "The kernels' compile").
 
 ``--check`` then runs the same case with every kernel compiled and fails (exit 1) naming any
 kernel that still had to compile: the test that the groups' runs meet the real argument types.
@@ -28,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import os
 import subprocess
 import sys
@@ -36,7 +40,7 @@ import time
 
 # (module, attribute) of each kernel a run of the seed's case compiles (its nested callees
 # compile with it), in groups of about equal compile time (seconds on this project's
-# reference machine, Numba 0.56: docs/performance.md#compile-time).
+# reference machine, Numba 0.56: docs/performance.md, "The kernels' compile").
 GROUPS = (
     (("sph_petsc.sph.fused", "correct"),           # 18.6
      ("sph_petsc.sph.neighbors", "_prepare"),      # 2.3
@@ -137,7 +141,7 @@ def main(argv=None):
     ap.add_argument("--check-only", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     stamp = os.path.join(os.environ["NUMBA_CACHE_DIR"], STAMP)   # set by sph_petsc's import
-    if a.if_needed and os.path.exists(stamp):
+    if a.if_needed and stamped(stamp) is not None:
         return 0
     with tempfile.TemporaryDirectory(prefix="sph_petsc_precompile_") as tmp:
         if a.group is not None:
@@ -156,15 +160,40 @@ def main(argv=None):
                 running.append(subprocess.Popen(cmd + ["--group", str(k)]))
             p = running.pop(0)
             code = code or p.wait()
+        seconds = time.perf_counter() - t0
         if code:
             print(f"sph_petsc.tools.precompile: a group's run failed (exit {code})", file=sys.stderr)
+            _stamp(stamp, "failed", seconds, jobs)
             return 1
-        print(f"sph_petsc: kernels compiled in {time.perf_counter() - t0:.0f} s ({jobs} processes)", file=sys.stderr)
-        with open(stamp, "w") as fh:
-            fh.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {jobs} processes\n")
+        print(f"sph_petsc: kernels compiled in {seconds:.0f} s ({jobs} processes)", file=sys.stderr)
+        outcome = "compiled"
         if a.check:
-            return subprocess.call(cmd + ["--check-only"])
+            outcome = "checked" if subprocess.call(cmd + ["--check-only"]) == 0 else "check failed"
+        _stamp(stamp, outcome, seconds, jobs)
+        return 0 if outcome != "check failed" else 1
     return 0
+
+
+def _stamp(path, outcome, seconds, jobs):
+    from .. import kernel_source_hash
+
+    with open(path, "w") as fh:
+        json.dump({"sources": kernel_source_hash(), "outcome": outcome, "seconds": round(seconds, 1),
+                   "processes": jobs, "time": time.strftime("%Y-%m-%dT%H:%M:%S")}, fh)
+
+
+def stamped(path):
+    """The stamp's outcome (``compiled``, ``checked``, ``check failed``, ``failed``) when it
+    is this source's, else None (no stamp, or one of other kernel sources: a user's own
+    ``NUMBA_CACHE_DIR`` is not named by the hash)."""
+    from .. import kernel_source_hash
+
+    try:
+        with open(path) as fh:
+            st = json.load(fh)
+    except (OSError, ValueError):
+        return None
+    return st.get("outcome") if st.get("sources") == kernel_source_hash() else None
 
 
 if __name__ == "__main__":
