@@ -1,7 +1,6 @@
 """The set-up's pre-compilation (sph_petsc.tools.precompile): the kernels a run needs are
 in Numba's cache before the first run, each compiled by one process."""
 
-import importlib
 import os
 import subprocess
 import sys
@@ -15,8 +14,7 @@ def test_the_groups_name_distinct_cached_kernels():
     names = [entry for group in precompile.GROUPS for entry in group]
     assert len(names) == len(set(names)) and len(precompile.GROUPS) >= 2
     for module, name in names:
-        obj = getattr(importlib.import_module(module), name)
-        d = obj.serial if hasattr(obj, "serial") else obj
+        d = precompile._dispatcher(module, name)
         assert d.py_func.__name__ == name and d._cache is not None and type(d._cache).__name__ == "FunctionCache"
 
 

@@ -240,7 +240,7 @@ class SlabDecomposition:
         hi = self.comm.allreduce(x0.max() if len(x0) else -np.inf, op=MPI.MAX)
         nbins = int(min(max(4 * self.size, np.ceil((hi - lo) / resolution) + 1), 1 << 20))
         edges = np.linspace(lo, hi + resolution * 1e-6, nbins + 1)
-        hist = np.histogram(x0, bins=edges, weights=w[:n])[0]
+        hist = np.histogram(x0, bins=edges, weights=w)[0]   # w: the owned particles'
         self.comm.Allreduce(MPI.IN_PLACE, hist, op=MPI.SUM)
         cum = np.cumsum(hist)
         targets = cum[-1] * np.arange(1, self.size) / self.size

@@ -70,11 +70,17 @@ def _as_compiled(value):
     return value.item() if isinstance(value, np.generic) else value
 
 
+def _dispatcher(module, name):
+    """Kernel ``module.name``'s cached Numba dispatcher: a serial/threaded twin's
+    (:func:`sph_petsc.core.threads.kernel`) serial one, which a one-thread run calls."""
+    obj = getattr(importlib.import_module(module), name)
+    return obj.serial if hasattr(obj, "serial") else obj
+
+
 def _python_in_place_of(module, name):
     """Replace kernel ``module.name`` by its Python function for this process."""
     obj = getattr(importlib.import_module(module), name)
-    d = obj.serial if hasattr(obj, "serial") else obj   # a serial/threaded twin (core.threads.kernel)
-    fn = d.py_func
+    fn = _dispatcher(module, name).py_func
 
     def python(*args):
         return _as_compiled(fn(*args))
@@ -100,14 +106,8 @@ def _run_case(out):
 
 
 def _compiled_kernels():
-    """The cached kernels' dispatchers of the groups, with their compile counts."""
-    out = {}
-    for group in GROUPS:
-        for module, name in group:
-            obj = getattr(importlib.import_module(module), name)
-            d = obj.serial if hasattr(obj, "serial") else obj
-            out[f"{module}.{name}"] = d
-    return out
+    """The groups' kernels' dispatchers by name."""
+    return {f"{module}.{name}": _dispatcher(module, name) for group in GROUPS for module, name in group}
 
 
 def _group(k, out):
